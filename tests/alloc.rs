@@ -103,11 +103,11 @@ fn steps_allocate_nothing_after_construction() {
     let structure = TwoMassVehicle::paper().structure().clone();
     let inner = inner
         .with_outputs(&[
-            randvib::system::series::Output::displacement(TwoMassVehicle::BODY),
-            randvib::system::series::Output::velocity(TwoMassVehicle::BODY),
+            randvib::system::Output::displacement(TwoMassVehicle::BODY),
+            randvib::system::Output::velocity(TwoMassVehicle::BODY),
         ])
         .unwrap();
-    let nested = Series::new(structure, inner).unwrap();
+    let nested = Series::new(inner, structure).unwrap();
     assert_eq!(
         covariance_steps(&nested, &mut CrankNicolson::new(&nested).unwrap()),
         0

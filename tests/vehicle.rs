@@ -410,11 +410,11 @@ fn filter_output_dimension_must_match_structure_inputs() {
 
 #[test]
 fn output_selection_errors() {
-    let sys = Series::new(TwoMassVehicle::paper().structure().clone(), model_f(V)).unwrap();
+    let sys = Series::new(model_f(V), TwoMassVehicle::paper().structure().clone()).unwrap();
     // Default outputs: the whole state.
     assert_eq!(eval_c(&sys, 0.0), Mat::<f64>::identity(6, 6));
     assert!(sys.is_output_constant());
-    let sys2 = Series::new(TwoMassVehicle::paper().structure().clone(), model_f(V)).unwrap();
+    let sys2 = Series::new(model_f(V), TwoMassVehicle::paper().structure().clone()).unwrap();
     assert_eq!(
         sys2.with_outputs(&[Output::acceleration("wheel")])
             .unwrap_err()
@@ -508,7 +508,7 @@ fn series_of_series() {
         .unwrap()
         .build()
         .unwrap();
-    let sys = Series::new(seat, stage1)
+    let sys = Series::new(stage1, seat)
         .unwrap()
         .with_outputs(&[Output::acceleration("seat")])
         .unwrap();
@@ -569,7 +569,7 @@ impl DrivenSystem for Oscillator {
 
 #[test]
 fn user_driven_system_with_index_outputs() {
-    let sys = Series::new(Oscillator, model_f(V)).unwrap();
+    let sys = Series::new(model_f(V), Oscillator).unwrap();
     // The default trait methods: time-varying (not declared invariant), no names.
     assert!(!sys.is_time_invariant());
     assert_eq!(
@@ -595,7 +595,7 @@ fn user_driven_system_with_index_outputs() {
     let c = eval_c(&sys, 0.0);
     assert_eq!(c, mat![[-4.0, -0.4, 4.0, 0.4]]);
     // By reference, too.
-    let by_ref = Series::new(&Oscillator, model_f(V)).unwrap();
+    let by_ref = Series::new(model_f(V), &Oscillator).unwrap();
     assert_eq!(eval_a(&by_ref, 0.0), a);
 }
 

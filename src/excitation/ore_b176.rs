@@ -198,7 +198,7 @@ impl OreB176 {
 
     /// The exact second-order spatial shaping filter, state `[u, du/dx]`.
     pub fn shaping_filter(&self) -> ShapingFilter {
-        ShapingFilter::from_spectrum(&self.rational())
+        self.rational().shaping_filter()
     }
 }
 

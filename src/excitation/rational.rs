@@ -8,7 +8,7 @@
 //! roots in the open left half-plane) and a level `κ ≥ 0`, all in a stated [`Convention`].
 //! It is exactly the output density of white noise of constant density `κ` (same
 //! convention) through the transfer function `n(s)/d(s)`, so it has an exact finite-state
-//! shaping filter ([`ShapingFilter::from_spectrum`]).
+//! shaping filter ([`RationalSpectrum::shaping_filter`]).
 //!
 //! Build one from the spectral-factor coefficients ([`RationalSpectrum::new`]), from first-
 //! and second-order factors ([`RationalSpectrum::from_factors`]), or from a ratio of
@@ -16,7 +16,7 @@
 //! for `D(Ω²) = c Π (Ω² − x_k)`, each root `x_k` gives the root `r_k` of `s² = −x_k` in the
 //! left half-plane and `D(Ω²) = |c| |Π (iΩ − r_k)|²`; the same for the numerator.
 
-use super::shaping::ShapingFilter;
+use super::shaping::{ShapingFilter, ToShapingFilter};
 use super::small::{Cx, horner, require_stable};
 use super::spectrum::{Convention, FrequencyUnit, Spectrum};
 use crate::check;
@@ -343,9 +343,28 @@ impl RationalSpectrum {
         Convention::new(self.convention.sidedness, FrequencyUnit::Angular)
     }
 
-    /// The exact shaping filter of this spectrum.
+    /// The exact controllable-canonical shaping filter of this spectrum (see the
+    /// [`shaping`](super::ShapingFilter) docs): `F` the companion matrix of the denominator,
+    /// `G = e_N`, `H` the numerator's coefficients, `W` the white-noise intensity of the level.
     pub fn shaping_filter(&self) -> ShapingFilter {
-        ShapingFilter::from_spectrum(self)
+        let den = self.angular_denominator();
+        let num = self.angular_numerator();
+        let n = den.len() - 1;
+        let mut f = Mat::<f64>::zeros(n, n);
+        for i in 0..n - 1 {
+            f[(i, i + 1)] = 1.0;
+        }
+        for j in 0..n {
+            f[(n - 1, j)] = -den[j];
+        }
+        let mut g = vec![0.0; n];
+        g[n - 1] = 1.0;
+        let mut h = vec![0.0; n];
+        h[..num.len()].copy_from_slice(num);
+        let intensity = self
+            .angular_convention()
+            .white_noise_intensity(self.angular_level());
+        ShapingFilter::from_validated(f, g, h, intensity)
     }
 
     /// Density at angular frequency `omega` in the `(sidedness, Angular)` convention.
@@ -354,6 +373,12 @@ impl RationalSpectrum {
         let n = horner(&self.num, s);
         let d = horner(&self.den, s);
         self.level * n.norm_sqr() / d.norm_sqr()
+    }
+}
+
+impl ToShapingFilter for RationalSpectrum {
+    fn to_shaping_filter(&self) -> Result<ShapingFilter> {
+        Ok(self.shaping_filter())
     }
 }
 

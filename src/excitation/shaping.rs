@@ -8,7 +8,8 @@
 //! whose two-sided density per rad/m is `S₂(Ω) = (W / 2π) |H (iΩ I − F)⁻¹ G|²` and whose
 //! stationary covariance `P` solves `F P + P Fᵀ + G W Gᵀ = 0` (so `σ²_u = H P Hᵀ`).
 //!
-//! [`ShapingFilter::from_spectrum`] builds the exact filter of a [`RationalSpectrum`]
+//! [`RationalSpectrum::shaping_filter`](super::RationalSpectrum::shaping_filter) builds the
+//! exact filter of a rational spectrum
 //! `κ |n(iΩ)|²/|d(iΩ)|²` in controllable canonical form: `s = [u₀, u₀', …, u₀^{(N−1)}]` with
 //! `d(d/dx) u₀ = ξ`, `u = n(d/dx) u₀`, so `F` is the companion matrix of `d`, `G = e_N`,
 //! `H = [n₀, n₁, …, 0]`, and `W` is the intensity of white noise of constant density `κ` in
@@ -17,7 +18,6 @@
 //! A shaping filter is itself a [`LinearSystem`] in the independent variable `x` (read `t` as
 //! the distance), with the single output `u`.
 
-use super::rational::RationalSpectrum;
 use super::small::{lyapunov, require_stable, transfer};
 use super::spectrum::Convention;
 use crate::check;
@@ -72,25 +72,9 @@ impl ShapingFilter {
         Ok(Self { f, g, h, intensity })
     }
 
-    /// The exact controllable-canonical filter of a rational spectrum (see the module docs).
-    pub fn from_spectrum(spectrum: &RationalSpectrum) -> Self {
-        let den = spectrum.angular_denominator();
-        let num = spectrum.angular_numerator();
-        let n = den.len() - 1;
-        let mut f = Mat::<f64>::zeros(n, n);
-        for i in 0..n - 1 {
-            f[(i, i + 1)] = 1.0;
-        }
-        for j in 0..n {
-            f[(n - 1, j)] = -den[j];
-        }
-        let mut g = vec![0.0; n];
-        g[n - 1] = 1.0;
-        let mut h = vec![0.0; n];
-        h[..num.len()].copy_from_slice(num);
-        let intensity = spectrum
-            .angular_convention()
-            .white_noise_intensity(spectrum.angular_level());
+    /// A filter from matrices the caller has already validated (a realization built by this
+    /// crate from a validated spectrum).
+    pub(crate) fn from_validated(f: Mat<f64>, g: Vec<f64>, h: Vec<f64>, intensity: f64) -> Self {
         Self { f, g, h, intensity }
     }
 
@@ -244,11 +228,5 @@ pub trait ToShapingFilter {
 impl ToShapingFilter for ShapingFilter {
     fn to_shaping_filter(&self) -> Result<ShapingFilter> {
         Ok(self.clone())
-    }
-}
-
-impl ToShapingFilter for RationalSpectrum {
-    fn to_shaping_filter(&self) -> Result<ShapingFilter> {
-        Ok(ShapingFilter::from_spectrum(self))
     }
 }

@@ -57,9 +57,10 @@
 //! [`dof`]: MechanicalBuilder::dof
 
 use super::StateSpace;
+use super::driven::{DrivenSystem, Location, Output};
 use crate::check;
 use crate::error::{Error, Result};
-use faer::{Mat, MatRef};
+use faer::{Mat, MatMut, MatRef};
 
 /// One end of a spring or damper.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -586,9 +587,8 @@ impl Structure {
     ///
     /// # Errors
     /// [`Error::UnknownName`] for an unknown DOF or input point; [`Error::InvalidModel`] for an
-    /// index [`Location`](super::series::Location), which only a series system resolves.
-    pub fn output_rows(&self, outputs: &[super::series::Output]) -> Result<Mat<f64>> {
-        use super::series::Output;
+    /// index [`Location`], which only a series system resolves.
+    pub fn output_rows(&self, outputs: &[Output]) -> Result<Mat<f64>> {
         let (n, p) = (self.dof_count(), self.input_count());
         let width = 2 * n + 2 * p;
         let mut rows = Mat::<f64>::zeros(outputs.len(), width);
@@ -643,5 +643,42 @@ impl Structure {
             b[(n + i, col)] = 1.0 / self.m[(i, i)];
         }
         StateSpace::new(self.a.clone(), b, w)
+    }
+}
+
+impl DrivenSystem for Structure {
+    fn state_dim(&self) -> usize {
+        Structure::state_dim(self)
+    }
+
+    fn input_dim(&self) -> usize {
+        Structure::input_dim(self)
+    }
+
+    fn drift_into(&self, _t: f64, a: MatMut<'_, f64>) {
+        let mut a = a;
+        a.copy_from(self.a());
+    }
+
+    fn input_matrix_into(&self, _t: f64, e: MatMut<'_, f64>) {
+        let mut e = e;
+        e.copy_from(self.e());
+    }
+
+    fn is_time_invariant(&self) -> bool {
+        true
+    }
+
+    fn locate(&self, output: &Output) -> Result<Location> {
+        let n = self.dof_count();
+        let p = self.input_count();
+        Ok(match output {
+            Output::Displacement(name) => Location::State(self.dof_index(name)?),
+            Output::Velocity(name) => Location::State(n + self.dof_index(name)?),
+            Output::Acceleration(name) => Location::StateRate(n + self.dof_index(name)?),
+            Output::InputDisplacement(name) => Location::FilterOutput(self.input_index(name)?),
+            Output::InputVelocity(name) => Location::FilterOutput(p + self.input_index(name)?),
+            Output::Location(l) => *l,
+        })
     }
 }

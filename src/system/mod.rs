@@ -16,6 +16,7 @@
 //! Ready implementations: [`StateSpace`] (time-invariant matrices) and [`FnSystem`] (closures).
 
 mod closure;
+mod driven;
 mod linear;
 mod matrices;
 pub mod mechanical;
@@ -23,8 +24,9 @@ pub mod series;
 mod state_space;
 
 pub use closure::FnSystem;
+pub use driven::{DrivenSystem, Location, Output};
 pub use linear::{Filter, LinearSystem, OutputMap};
 pub use matrices::SystemMatrices;
 pub use mechanical::{MechanicalBuilder, Mode, Structure};
-pub use series::{DrivenSystem, Location, Output, Series};
+pub use series::Series;
 pub use state_space::StateSpace;

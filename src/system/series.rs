@@ -38,12 +38,13 @@
 //!     .damper("base", "m", 0.4)?
 //!     .build()?;
 //! let filter = StateSpace::new(mat![[0.0, 1.0], [-1.0, -1.4]], mat![[0.0], [1.0]], mat![[1.0]])?;
-//! let series = Series::new(structure, filter)?
+//! let series = Series::new(filter, structure)?
 //!     .with_outputs(&[Output::displacement("m"), Output::acceleration("m"), Output::input("base")])?;
 //! assert_eq!(series.output_dim(), 3);
 //! # Ok::<(), randvib::Error>(())
 //! ```
 
+use super::driven::{DrivenSystem, Location, Output};
 use super::mechanical::Structure;
 use super::{Filter, LinearSystem, OutputMap};
 use crate::check;
@@ -51,185 +52,6 @@ use crate::error::{Error, Result};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, ColMut, Mat, MatMut, MatRef, Par};
 use std::cell::RefCell;
-
-/// A system driven by a deterministic input vector `r`: `ẋ = A_s(t) x + E_s(t) r`.
-///
-/// Implemented by the mechanical [`Structure`]; implement it for any other structure to feed it
-/// from a filter with [`Series`]. Like [`LinearSystem`], methods write into storage of the right
-/// shape and must overwrite all of it.
-pub trait DrivenSystem {
-    /// Dimension of the state `x`.
-    fn state_dim(&self) -> usize;
-
-    /// Dimension of the input vector `r`.
-    fn input_dim(&self) -> usize;
-
-    /// Writes `A_s(t)` (`state_dim × state_dim`) into `a`.
-    fn drift_into(&self, t: f64, a: MatMut<'_, f64>);
-
-    /// Writes `E_s(t)` (`state_dim × input_dim`) into `e`.
-    fn input_matrix_into(&self, t: f64, e: MatMut<'_, f64>);
-
-    /// Whether `A_s` and `E_s` are constant. Default: `false`.
-    fn is_time_invariant(&self) -> bool {
-        false
-    }
-
-    /// Resolves an [`Output`] (displacement, velocity or acceleration of a DOF, an input
-    /// point's displacement or velocity, or an index [`Location`]) to a location in the series
-    /// system. Default: index locations pass through unchanged and no names are known.
-    ///
-    /// # Errors
-    /// [`Error::UnknownName`] for a name the structure does not define.
-    fn locate(&self, output: &Output) -> Result<Location> {
-        match (output, output.named()) {
-            (Output::Location(l), _) => Ok(*l),
-            (_, Some((kind, name))) => Err(Error::UnknownName {
-                kind,
-                name: name.to_owned(),
-            }),
-            (_, None) => Err(Error::UnknownName {
-                kind: "output",
-                name: output.label(),
-            }),
-        }
-    }
-}
-
-macro_rules! forward_driven_system {
-    ($($ty:ty),*) => {$(
-        impl<S: DrivenSystem + ?Sized> DrivenSystem for $ty {
-            fn state_dim(&self) -> usize { (**self).state_dim() }
-            fn input_dim(&self) -> usize { (**self).input_dim() }
-            fn drift_into(&self, t: f64, a: MatMut<'_, f64>) { (**self).drift_into(t, a) }
-            fn input_matrix_into(&self, t: f64, e: MatMut<'_, f64>) {
-                (**self).input_matrix_into(t, e)
-            }
-            fn is_time_invariant(&self) -> bool { (**self).is_time_invariant() }
-            fn locate(&self, output: &Output) -> Result<Location> { (**self).locate(output) }
-        }
-    )*};
-}
-
-forward_driven_system!(&S, Box<S>, std::sync::Arc<S>);
-
-impl DrivenSystem for Structure {
-    fn state_dim(&self) -> usize {
-        Structure::state_dim(self)
-    }
-
-    fn input_dim(&self) -> usize {
-        Structure::input_dim(self)
-    }
-
-    fn drift_into(&self, _t: f64, a: MatMut<'_, f64>) {
-        let mut a = a;
-        a.copy_from(self.a());
-    }
-
-    fn input_matrix_into(&self, _t: f64, e: MatMut<'_, f64>) {
-        let mut e = e;
-        e.copy_from(self.e());
-    }
-
-    fn is_time_invariant(&self) -> bool {
-        true
-    }
-
-    fn locate(&self, output: &Output) -> Result<Location> {
-        let n = self.dof_count();
-        let p = self.input_count();
-        Ok(match output {
-            Output::Displacement(name) => Location::State(self.dof_index(name)?),
-            Output::Velocity(name) => Location::State(n + self.dof_index(name)?),
-            Output::Acceleration(name) => Location::StateRate(n + self.dof_index(name)?),
-            Output::InputDisplacement(name) => Location::FilterOutput(self.input_index(name)?),
-            Output::InputVelocity(name) => Location::FilterOutput(p + self.input_index(name)?),
-            Output::Location(l) => *l,
-        })
-    }
-}
-
-/// Where an output of a [`Series`] system lives, by index.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Location {
-    /// Component `k` of the series state `y = [x; s]`.
-    State(usize),
-    /// Time derivative of component `k` of `y`: row `k` of the combined `A(t)`.
-    StateRate(usize),
-    /// Filter output `j` (component `j` of the structure's input vector `r`): row `j` of
-    /// `[0, C_f(t)]`.
-    FilterOutput(usize),
-}
-
-/// An output of a [`Series`] system, by name or by [`Location`].
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum Output {
-    /// Displacement `q` of a named DOF.
-    Displacement(String),
-    /// Velocity `q̇` of a named DOF.
-    Velocity(String),
-    /// Acceleration `q̈` of a named DOF (its row of `A(t)`).
-    Acceleration(String),
-    /// Displacement `u` of a named input point (a filter output).
-    InputDisplacement(String),
-    /// Velocity `u̇` of a named input point (a filter output).
-    InputVelocity(String),
-    /// An output given by index.
-    Location(Location),
-}
-
-impl Output {
-    /// Displacement of DOF `name`.
-    pub fn displacement(name: impl Into<String>) -> Self {
-        Self::Displacement(name.into())
-    }
-
-    /// Velocity of DOF `name`.
-    pub fn velocity(name: impl Into<String>) -> Self {
-        Self::Velocity(name.into())
-    }
-
-    /// Acceleration of DOF `name`.
-    pub fn acceleration(name: impl Into<String>) -> Self {
-        Self::Acceleration(name.into())
-    }
-
-    /// Displacement `u` of input point `name`.
-    pub fn input(name: impl Into<String>) -> Self {
-        Self::InputDisplacement(name.into())
-    }
-
-    /// Velocity `u̇` of input point `name`.
-    pub fn input_velocity(name: impl Into<String>) -> Self {
-        Self::InputVelocity(name.into())
-    }
-
-    /// The kind and name of a named output, `None` for [`Output::Location`].
-    pub fn named(&self) -> Option<(&'static str, &str)> {
-        match self {
-            Output::Displacement(n) | Output::Velocity(n) | Output::Acceleration(n) => {
-                Some(("degree of freedom", n))
-            }
-            Output::InputDisplacement(n) | Output::InputVelocity(n) => Some(("input point", n)),
-            Output::Location(_) => None,
-        }
-    }
-
-    /// A short label such as `"bogie acceleration"` or `"state 3"`.
-    pub fn label(&self) -> String {
-        match self {
-            Output::Displacement(n) => format!("{n} displacement"),
-            Output::Velocity(n) => format!("{n} velocity"),
-            Output::Acceleration(n) => format!("{n} acceleration"),
-            Output::InputDisplacement(n) => format!("{n} input displacement"),
-            Output::InputVelocity(n) => format!("{n} input velocity"),
-            Output::Location(Location::State(k)) => format!("state {k}"),
-            Output::Location(Location::StateRate(k)) => format!("rate of state {k}"),
-            Output::Location(Location::FilterOutput(j)) => format!("filter output {j}"),
-        }
-    }
-}
 
 thread_local! {
     /// Per-thread pool of scratch buffers for `E_s(t)`, `C_f(t)` and the combined `A(t)`: a
@@ -266,7 +88,8 @@ pub struct Series<F, S = Structure> {
 }
 
 impl<F: Filter, S: DrivenSystem> Series<F, S> {
-    /// Connects `filter`'s outputs to `structure`'s inputs. The output selection starts as the
+    /// Connects `filter`'s outputs to `structure`'s inputs (arguments in signal-flow order,
+    /// as in the type `Series<F, S>`). The output selection starts as the
     /// whole state `y` (identity).
     ///
     /// # Errors
@@ -275,7 +98,7 @@ impl<F: Filter, S: DrivenSystem> Series<F, S> {
     /// `B_f(0)` or `C_f(0)` has a non-finite entry; [`Error::NotSymmetric`] or
     /// [`Error::NotPositiveSemidefinite`] for a filter noise intensity `W` that is not symmetric
     /// positive semidefinite.
-    pub fn new(structure: S, filter: F) -> Result<Self> {
+    pub fn new(filter: F, structure: S) -> Result<Self> {
         let (nx, p) = (structure.state_dim(), structure.input_dim());
         let (nf, m) = (filter.state_dim(), filter.noise_dim());
         if filter.output_dim() != p {

@@ -118,7 +118,7 @@ impl TwoMassVehicle {
     /// [`Error::DimensionMismatch`](crate::Error::DimensionMismatch) if the filter does not have
     /// exactly two outputs, and the other [`Series::new`] errors.
     pub fn on_track<F: Filter>(&self, filter: F) -> Result<Series<F>> {
-        Series::new(self.structure.clone(), filter)?.with_outputs(&Self::paper_outputs())
+        Series::new(filter, self.structure.clone())?.with_outputs(&Self::paper_outputs())
     }
 
     /// The paper's outputs in its order (labels in
