@@ -5,7 +5,7 @@
 //! confidence band.
 //!
 //! ```sh
-//! cargo run --release --example monte_carlo -- [--model frozen|spatial] [--paths N]
+//! cargo run --release --example monte_carlo -- [--model frozen|exact] [--paths N]
 //!     [--dt SECONDS] [--seed S] [--duration SECONDS] [--out DIR] [--scheme exact|euler]
 //! ```
 //!
@@ -25,7 +25,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-const USAGE: &str = "usage: monte_carlo [--model frozen|spatial] [--paths N] [--dt SECONDS] \
+const USAGE: &str = "usage: monte_carlo [--model frozen|exact] [--paths N] [--dt SECONDS] \
 [--seed S] [--duration SECONDS] [--out DIR] [--scheme exact|euler]";
 
 /// Step of the covariance reference run (Crank–Nicolson at 1 ms is within 1e-6 of an

@@ -3,7 +3,7 @@
 //! `DIR/std.csv` and drawn in `DIR/std.png` (like the paper's Figs. 2–3).
 //!
 //! ```sh
-//! cargo run --release --example paper -- [--model frozen|spatial] [--init zero|stationary]
+//! cargo run --release --example paper -- [--model frozen|exact] [--init zero|stationary]
 //!     [--solver crank-nicolson|exponential] [--dt SECONDS] [--track low|high]
 //!     [--duration SECONDS] [--out DIR] [--compare]
 //! ```
@@ -26,7 +26,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-const USAGE: &str = "usage: paper [--model frozen|spatial] [--init zero|stationary] \
+const USAGE: &str = "usage: paper [--model frozen|exact] [--init zero|stationary] \
 [--solver crank-nicolson|exponential] [--dt SECONDS] [--track low|high] [--duration SECONDS] \
 [--out DIR] [--compare]";
 
@@ -230,9 +230,9 @@ fn main() -> ExitCode {
     println!(
         "paper case: {} model, K(0) {}, {} solver, dt = {} s, {} steps, track {}",
         if matches!(o.model, MovingInput::Exact) {
-            "spatial (exact time transformation)"
+            "exact (time transformation, model X)"
         } else {
-            "frozen-speed"
+            "frozen-speed (model F)"
         },
         if o.stationary_start {
             "stationary at v(0)"
@@ -290,7 +290,7 @@ fn main() -> ExitCode {
                 }
                 println!();
                 println!(
-                    "frozen versus spatial model, largest relative difference of σ for t ≥ 1 s:"
+                    "frozen (F) versus exact (X) model, largest relative difference of σ for t ≥ 1 s:"
                 );
                 for (l, w) in labels.iter().zip(&worst) {
                     println!("  {l:>3}: {:.3} %", 100.0 * w);

@@ -141,12 +141,14 @@ pub enum Error {
     },
 
     /// A name (degree of freedom, input point, output) that is not defined.
-    #[error("unknown {kind} `{name}`: define it before referring to it")]
+    #[error("unknown {kind} `{name}` (defined: {known}): define it before referring to it")]
     UnknownName {
         /// What kind of name (e.g. "degree of freedom").
         kind: &'static str,
         /// The name given.
         name: String,
+        /// The names that are defined, comma-separated (`"none"` if there are none).
+        known: String,
     },
 
     /// A name defined twice.
@@ -191,4 +193,14 @@ pub enum Error {
         /// What is wrong and how to fix it.
         problem: &'static str,
     },
+}
+
+/// The defined names as an [`Error::UnknownName`] lists them: comma-separated, or `"none"`.
+pub(crate) fn name_list<'a>(names: impl IntoIterator<Item = &'a str>) -> String {
+    let list: Vec<&str> = names.into_iter().collect();
+    if list.is_empty() {
+        "none".to_owned()
+    } else {
+        list.join(", ")
+    }
 }

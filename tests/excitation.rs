@@ -8,8 +8,8 @@
 use faer::Mat;
 use randvib::excitation::{
     ConstantSpeed, Convention, Factor, FnSpeed, FrequencyUnit, IrregularityLevel, KanaiTajimi,
-    MovingInput, OreB176, PiecewiseLinearSpeed, RationalSpectrum, ShapingFilter, Sidedness,
-    SinusoidalSpeed, SpectralLevel, Spectrum, SpeedProfile, TrackComponent, TrackInput,
+    MovingInput, OreB176, PiecewiseLinearSpeed, ProfileInput, RationalSpectrum, ShapingFilter,
+    Sidedness, SinusoidalSpeed, SpectralLevel, Spectrum, SpeedProfile, TrackComponent,
 };
 use randvib::{Error, LinearSystem, OutputMap};
 use std::f64::consts::PI;
@@ -249,7 +249,7 @@ fn model_md_reference_std_u() {
     let expected = 7.745393895949e-3;
     assert!(rel(ore.closed_form_variance().sqrt(), expected) < 1e-12);
     for model in [MovingInput::Frozen, MovingInput::Exact] {
-        let input = TrackInput::new(&ore, ConstantSpeed::new(V_PAPER).unwrap(), model).unwrap();
+        let input = ProfileInput::new(&ore, ConstantSpeed::new(V_PAPER).unwrap(), model).unwrap();
         let k = input.stationary_covariance(0.0).unwrap();
         let c = output_rows(&input, 0.0);
         let var_u = quad_form(&c, 0, &k);
@@ -262,7 +262,7 @@ fn model_md_reference_std_u() {
     let kt = KanaiTajimi::matching_ore(&ore, V_PAPER).unwrap();
     assert!(rel(kt.variance().unwrap().sqrt(), expected) < 1e-12);
     // The paper's noise intensity: W = 2π S₀, S₀ = A Ω_c².
-    let input = TrackInput::new(
+    let input = ProfileInput::new(
         &ore,
         ConstantSpeed::new(V_PAPER).unwrap(),
         MovingInput::Frozen,
@@ -612,8 +612,8 @@ fn model_x_keeps_track_variance_stationary_and_f_does_not() {
     // Independent reference (scipy DOP853, rtol 1e-12): tests/reference/excitation_model_f_drift.py
     let f_reference = [Some(4.375450672895e-4), Some(1.986732196179e-2), None, None];
     for ((speed, t_end, steps, f_min_drift), f_ref) in cases.into_iter().zip(f_reference) {
-        let x = TrackInput::new(&ore, speed, MovingInput::Exact).unwrap();
-        let f = TrackInput::new(&ore, speed, MovingInput::Frozen).unwrap();
+        let x = ProfileInput::new(&ore, speed, MovingInput::Exact).unwrap();
+        let f = ProfileInput::new(&ore, speed, MovingInput::Frozen).unwrap();
         let hx = rk4(
             &x,
             to_rows(&x.stationary_covariance(0.0).unwrap()),
@@ -658,8 +658,8 @@ fn constant_speed_models_f_and_x_coincide() {
         cross_level_like(),
     ];
     for spec in &spectra {
-        let x = TrackInput::new(spec, v, MovingInput::Exact).unwrap();
-        let f = TrackInput::new(spec, v, MovingInput::Frozen).unwrap();
+        let x = ProfileInput::new(spec, v, MovingInput::Exact).unwrap();
+        let f = ProfileInput::new(spec, v, MovingInput::Frozen).unwrap();
         assert!(x.is_time_invariant() && f.is_time_invariant());
         let n = x.state_dim();
         let zero = vec![vec![0.0; n]; n];
@@ -695,8 +695,8 @@ fn frozen_model_is_the_corrected_paper_filter() {
     let ore = OreB176::paper(IrregularityLevel::Low);
     let (a, b) = (ore.omega_r(), ore.omega_c());
     let speed = SinusoidalSpeed::paper();
-    let f = TrackInput::new(&ore, speed, MovingInput::Frozen).unwrap();
-    let x = TrackInput::new(&ore, speed, MovingInput::Exact).unwrap();
+    let f = ProfileInput::new(&ore, speed, MovingInput::Frozen).unwrap();
+    let x = ProfileInput::new(&ore, speed, MovingInput::Exact).unwrap();
     let mut am = Mat::<f64>::zeros(2, 2);
     let mut bm = Mat::<f64>::zeros(2, 1);
     for t in [0.0, 30.0, 60.0, 100.0] {
@@ -721,8 +721,8 @@ fn frozen_model_is_the_corrected_paper_filter() {
         assert!(c[1][0] == 0.0 && rel(c[1][1], v) < 1e-15);
     }
     assert!(f.is_output_constant() && !x.is_output_constant());
-    assert_eq!(TrackInput::<SinusoidalSpeed>::U, 0);
-    assert_eq!(TrackInput::<SinusoidalSpeed>::U_DOT, 1);
+    assert_eq!(ProfileInput::<SinusoidalSpeed>::U, 0);
+    assert_eq!(ProfileInput::<SinusoidalSpeed>::U_DOT, 1);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -930,12 +930,12 @@ fn every_bad_input_gets_its_typed_error() {
     let v = ConstantSpeed::new(10.0).unwrap();
     let first = RationalSpectrum::new(1.0, &[1.0], &[1.0, 1.0], c).unwrap();
     assert!(matches!(
-        TrackInput::new(&first, v, MovingInput::Exact),
+        ProfileInput::new(&first, v, MovingInput::Exact),
         Err(InvalidModel { .. })
     ));
     let rel_deg_one = RationalSpectrum::new(1.0, &[0.0, 1.0], &[1.0, 2.0, 1.0], c).unwrap();
     assert!(matches!(
-        TrackInput::new(&rel_deg_one, v, MovingInput::Frozen),
+        ProfileInput::new(&rel_deg_one, v, MovingInput::Frozen),
         Err(InvalidModel { .. })
     ));
     // Unobservable from u: a pole-zero cancellation (s+1)/((s+1)(s+2)(s+3)).
@@ -951,7 +951,7 @@ fn every_bad_input_gets_its_typed_error() {
     )
     .unwrap();
     assert!(matches!(
-        TrackInput::new(&cancel, v, MovingInput::Frozen),
+        ProfileInput::new(&cancel, v, MovingInput::Frozen),
         Err(Singular { .. })
     ));
     // Messages name the problem.
@@ -999,7 +999,7 @@ fn even_polynomial_spectra_are_factorized_exactly() {
     for w in grid(1e-4, 1e3, 200) {
         assert!(rel(s.density(w), cl.density(w)) < 1e-11);
     }
-    assert!(TrackInput::new(&s, ConstantSpeed::new(10.0).unwrap(), MovingInput::Frozen).is_ok());
+    assert!(ProfileInput::new(&s, ConstantSpeed::new(10.0).unwrap(), MovingInput::Frozen).is_ok());
 
     // Complex roots in Ω²: S = 1 / (Ω⁴ − Ω² + 1) (two-sided, per cycle/m).
     let s = RationalSpectrum::from_even_polynomials(

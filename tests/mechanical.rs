@@ -252,7 +252,7 @@ fn white_force_noise_gives_closed_form_stationary_variances() {
         s.with_force_noise(&["nope"], mat![[w]])
             .unwrap_err()
             .to_string(),
-        "unknown degree of freedom `nope`: define it before referring to it"
+        "unknown degree of freedom `nope` (defined: m): define it before referring to it"
     );
     assert!(matches!(
         s.with_force_noise(&[], mat![[w]]).unwrap_err(),
@@ -324,12 +324,13 @@ fn unknown_and_duplicate_names() {
         e,
         Error::UnknownName {
             kind: "degree of freedom or input point",
-            name: "boogie".into()
+            name: "boogie".into(),
+            known: "bogie, track".into()
         }
     );
     assert_eq!(
         e.to_string(),
-        "unknown degree of freedom or input point `boogie`: define it before referring to it"
+        "unknown degree of freedom or input point `boogie` (defined: bogie, track): define it before referring to it"
     );
     assert_eq!(
         err(b.clone().mass("bogie", 2.0)).to_string(),
@@ -354,11 +355,11 @@ fn unknown_and_duplicate_names() {
     let s = b.spring("track", "bogie", 1.0).unwrap().build().unwrap();
     assert_eq!(
         s.dof_index("body").unwrap_err().to_string(),
-        "unknown degree of freedom `body`: define it before referring to it"
+        "unknown degree of freedom `body` (defined: bogie): define it before referring to it"
     );
     assert_eq!(
         s.input_index("rail").unwrap_err().to_string(),
-        "unknown input point `rail`: define it before referring to it"
+        "unknown input point `rail` (defined: track): define it before referring to it"
     );
 }
 
@@ -517,7 +518,7 @@ fn structure_output_rows() {
         s.output_rows(&[Output::acceleration("car")])
             .unwrap_err()
             .to_string(),
-        "unknown degree of freedom `car`: define it before referring to it"
+        "unknown degree of freedom `car` (defined: bogie, body): define it before referring to it"
     );
     assert!(matches!(
         s.output_rows(&[Output::Location(Location::State(0))])

@@ -8,7 +8,7 @@ use randvib::covariance::{
     CovarianceSolver, CrankNicolson, Exponential, Schedule, StdHistory, TimeGrid, output_std,
     stationary_covariance,
 };
-use randvib::excitation::{ConstantSpeed, IrregularityLevel, MovingInput, OreB176, TrackInput};
+use randvib::excitation::{ConstantSpeed, IrregularityLevel, MovingInput, OreB176, ProfileInput};
 use randvib::vehicles::{PaperModel, TwoMassVehicle, paper_case};
 use randvib::{OutputMap, SystemMatrices};
 
@@ -105,7 +105,7 @@ fn stationary_values_of_model_md() {
     for model in [MovingInput::Frozen, MovingInput::Exact] {
         let track = OreB176::paper(IrregularityLevel::Low);
         let input =
-            TrackInput::new(&track, ConstantSpeed::new(100.0 / 3.6).unwrap(), model).unwrap();
+            ProfileInput::new(&track, ConstantSpeed::new(100.0 / 3.6).unwrap(), model).unwrap();
         let sys = TwoMassVehicle::paper().on_track(input).unwrap();
         let k = stationary_covariance(&sys, 0.0).unwrap();
         let mut c = Mat::<f64>::zeros(sys.output_dim(), 6);

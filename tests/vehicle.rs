@@ -419,11 +419,11 @@ fn output_selection_errors() {
         sys2.with_outputs(&[Output::acceleration("wheel")])
             .unwrap_err()
             .to_string(),
-        "unknown degree of freedom `wheel`: define it before referring to it"
+        "unknown degree of freedom `wheel` (defined: bogie, body): define it before referring to it"
     );
     assert_eq!(
         sys.locate(&Output::input("rail")).unwrap_err().to_string(),
-        "unknown input point `rail`: define it before referring to it"
+        "unknown input point `rail` (defined: track): define it before referring to it"
     );
     assert_eq!(
         sys.locate(&Output::Location(Location::StateRate(6)))
@@ -576,7 +576,7 @@ fn user_driven_system_with_index_outputs() {
         sys.locate(&Output::displacement("x"))
             .unwrap_err()
             .to_string(),
-        "unknown degree of freedom `x`: define it before referring to it"
+        "unknown degree of freedom `x` (defined: none; this structure names nothing, select its outputs by Output::Location): define it before referring to it"
     );
     let sys = sys
         .with_outputs(&[Output::Location(Location::StateRate(1))])

@@ -14,19 +14,19 @@ pub fn positive_seconds(flag: &str, value: &str) -> Result<f64, String> {
     }
 }
 
-/// Parses `--model frozen|spatial`.
+/// Parses `--model frozen|exact`.
 pub fn moving_input(value: &str) -> Result<MovingInput, String> {
     match value {
         "frozen" => Ok(MovingInput::Frozen),
-        "spatial" => Ok(MovingInput::Exact),
-        v => Err(format!("--model must be frozen or spatial, not `{v}`")),
+        "exact" => Ok(MovingInput::Exact),
+        v => Err(format!("--model must be frozen or exact, not `{v}`")),
     }
 }
 
 /// The model's name on the command line.
 pub fn model_name(model: MovingInput) -> &'static str {
     if matches!(model, MovingInput::Exact) {
-        "spatial"
+        "exact"
     } else {
         "frozen"
     }

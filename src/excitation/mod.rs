@@ -17,7 +17,7 @@
 //!   and the exact parameter match to a two-pole spectrum seen at speed `v`.
 //! * [`SpeedProfile`]: [`ConstantSpeed`], the paper's [`SinusoidalSpeed`],
 //!   [`PiecewiseLinearSpeed`] and closures ([`FnSpeed`]).
-//! * [`TrackInput`]: a spatial filter seen at speed `v(t)` as a temporal [`LinearSystem`](crate::LinearSystem)
+//! * [`ProfileInput`]: a random profile (track or road) — a spatial filter — seen at speed `v(t)` as a temporal [`LinearSystem`](crate::LinearSystem)
 //!   with outputs `[u, u̇]`, by the frozen-speed model F or the exact transformation X
 //!   ([`MovingInput`]).
 //!
@@ -39,7 +39,8 @@ pub mod spectrum;
 mod speed;
 
 pub use kanai_tajimi::KanaiTajimi;
-pub use moving::{MovingInput, TrackInput};
+#[allow(deprecated)]
+pub use moving::{MovingInput, ProfileInput, TrackInput};
 pub use ore_b176::{IrregularityLevel, OreB176, TrackComponent};
 pub use rational::{Factor, RationalSpectrum};
 pub use shaping::{ShapingFilter, ToShapingFilter};

@@ -43,29 +43,41 @@ use crate::error::{Error, Result};
 use crate::system::{LinearSystem, OutputMap};
 use faer::{Mat, MatMut, MatRef};
 
-/// How a spatial filter is moved into time.
+/// How a spatial filter is moved into time: the two moving-input models.
+///
+/// The same two words are used everywhere in the crate: the docs' "model F" / "model X", the
+/// examples' `--model frozen|exact`, and these variants.
+///
+/// **Which to use.** [`Exact`](Self::Exact) (X) unless you need to reproduce frozen-speed
+/// results: it is exact for any speed history, works for any filter order, and keeps a
+/// stationary profile stationary. [`Frozen`](Self::Frozen) (F) is the classical approach (and
+/// the source paper's): exact at constant speed, it drops the `v̇/v` terms, which costs 0.04 %
+/// on the paper's slow 120 s speed cycle and a few per cent for a 5 s cycle; it needs a
+/// filter of order ≥ 2 observable from `u`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum MovingInput {
-    /// Model F: the constant-speed filter in derivative coordinates `[u, u̇, …]` with the
-    /// speed then made time-varying (the source paper's approach).
+    /// Model F, frozen speed: the constant-speed filter in derivative coordinates `[u, u̇, …]`
+    /// with the speed then made time-varying (the source paper's approach).
     Frozen,
-    /// Model X: `ṡ = v(t) F s + √v(t) G w(t)`, exact for any speed history.
+    /// Model X, exact time transformation: `ṡ = v(t) F s + √v(t) G w(t)`, exact for any speed
+    /// history.
     Exact,
 }
 
-/// A track (or road) input: a spatial shaping filter seen from a vehicle with a speed
-/// profile, as a temporal [`LinearSystem`] with outputs `z = [u, u̇]`.
+/// A random profile (rail track or road) under a moving vehicle: a spatial shaping filter seen
+/// from a vehicle with a speed profile `P`, as a temporal [`LinearSystem`] with outputs
+/// `z = [u, u̇]`, by the frozen-speed model F or the exact model X ([`MovingInput`]).
 ///
 /// ```
-/// use randvib::excitation::{IrregularityLevel, MovingInput, OreB176, SinusoidalSpeed, TrackInput};
+/// use randvib::excitation::{IrregularityLevel, MovingInput, OreB176, SinusoidalSpeed, ProfileInput};
 /// use randvib::{LinearSystem, OutputMap};
 /// let track = OreB176::paper(IrregularityLevel::Low);
-/// let input = TrackInput::new(&track, SinusoidalSpeed::paper(), MovingInput::Frozen)?;
+/// let input = ProfileInput::new(&track, SinusoidalSpeed::paper(), MovingInput::Frozen)?;
 /// assert_eq!((input.state_dim(), input.noise_dim(), input.output_dim()), (2, 1, 2));
 /// # Ok::<(), randvib::Error>(())
 /// ```
 #[derive(Clone, Debug)]
-pub struct TrackInput<P> {
+pub struct ProfileInput<P> {
     filter: ShapingFilter,
     speed: P,
     model: MovingInput,
@@ -79,7 +91,11 @@ pub struct TrackInput<P> {
     og: Vec<f64>,
 }
 
-impl<P: SpeedProfile> TrackInput<P> {
+/// The former name of [`ProfileInput`] (a road is not a track).
+#[deprecated(since = "0.2.0", note = "renamed `ProfileInput`")]
+pub type TrackInput<P> = ProfileInput<P>;
+
+impl<P: SpeedProfile> ProfileInput<P> {
     /// Index of the output `u`.
     pub const U: usize = 0;
     /// Index of the output `u̇` (time derivative).
@@ -217,7 +233,7 @@ fn mat_mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     c
 }
 
-impl<P: SpeedProfile> LinearSystem for TrackInput<P> {
+impl<P: SpeedProfile> LinearSystem for ProfileInput<P> {
     fn state_dim(&self) -> usize {
         self.filter.order()
     }
@@ -277,7 +293,7 @@ impl<P: SpeedProfile> LinearSystem for TrackInput<P> {
     }
 }
 
-impl<P: SpeedProfile> OutputMap for TrackInput<P> {
+impl<P: SpeedProfile> OutputMap for ProfileInput<P> {
     /// Outputs `[u, u̇]`.
     fn output_dim(&self) -> usize {
         2

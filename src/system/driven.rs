@@ -9,6 +9,9 @@
 use crate::error::{Error, Result};
 use faer::MatMut;
 
+/// What [`DrivenSystem::locate`]'s default reports as the defined names.
+const NO_NAMES: &str = "none; this structure names nothing, select its outputs by Output::Location";
+
 /// A system driven by a deterministic input vector `r`: `ẋ = A_s(t) x + E_s(t) r`.
 ///
 /// Implemented by the mechanical [`Structure`](super::Structure); implement it for any other
@@ -45,10 +48,12 @@ pub trait DrivenSystem {
             (_, Some((kind, name))) => Err(Error::UnknownName {
                 kind,
                 name: name.to_owned(),
+                known: NO_NAMES.to_owned(),
             }),
             (_, None) => Err(Error::UnknownName {
                 kind: "output",
                 name: output.label(),
+                known: NO_NAMES.to_owned(),
             }),
         }
     }

@@ -59,7 +59,7 @@
 use super::StateSpace;
 use super::driven::{DrivenSystem, Location, Output};
 use crate::check;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, name_list};
 use faer::{Mat, MatMut, MatRef};
 
 /// One end of a spring or damper.
@@ -197,6 +197,12 @@ impl MechanicalBuilder {
         Err(Error::UnknownName {
             kind: "degree of freedom or input point",
             name: name.to_owned(),
+            known: name_list(
+                self.dofs
+                    .iter()
+                    .map(|(n, _)| n.as_str())
+                    .chain(self.inputs.iter().map(String::as_str)),
+            ),
         })
     }
 
@@ -491,6 +497,7 @@ impl Structure {
             .ok_or_else(|| Error::UnknownName {
                 kind: "degree of freedom",
                 name: name.to_owned(),
+                known: name_list(self.dof_names.iter().map(String::as_str)),
             })
     }
 
@@ -505,6 +512,7 @@ impl Structure {
             .ok_or_else(|| Error::UnknownName {
                 kind: "input point",
                 name: name.to_owned(),
+                known: name_list(self.input_names.iter().map(String::as_str)),
             })
     }
 

@@ -8,5 +8,13 @@
 mod paper;
 mod two_mass;
 
+use crate::excitation::ProfileInput;
+use crate::system::{Series, Structure};
+
+/// A mechanical structure on a random profile (rail track or road) moving at speed profile `P`:
+/// the type [`TwoMassVehicle::on_profile`] returns, spelled once so callers need not write
+/// `Series<ProfileInput<P>, Structure>`.
+pub type VehicleModel<P> = Series<ProfileInput<P>, Structure>;
+
 pub use paper::{PaperModel, paper_case};
 pub use two_mass::{TwoMassParameters, TwoMassVehicle};

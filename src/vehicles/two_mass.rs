@@ -1,6 +1,8 @@
 //! The two-mass railway vehicle of the source paper (its Fig. 1 and eq. 15).
 
+use super::VehicleModel;
 use crate::error::Result;
+use crate::excitation::{MovingInput, ProfileInput, SpeedProfile, ToShapingFilter};
 use crate::system::{Filter, MechanicalBuilder, Output, Series, Structure};
 
 /// Parameters of the [`TwoMassVehicle`] (SI units).
@@ -119,6 +121,30 @@ impl TwoMassVehicle {
     /// exactly two outputs, and the other [`Series::new`] errors.
     pub fn on_track<F: Filter>(&self, filter: F) -> Result<Series<F>> {
         Series::new(filter, self.structure.clone())?.with_outputs(&Self::paper_outputs())
+    }
+
+    /// The vehicle on the random profile of `spectrum` (anything with a shaping filter: ORE
+    /// B176, a rational spectrum, a filter) at speed profile `speed`, with moving-input model
+    /// `model`: [`ProfileInput::new`] then [`on_track`](Self::on_track), with the paper's outputs.
+    ///
+    /// ```
+    /// use randvib::excitation::{ConstantSpeed, IrregularityLevel, MovingInput, OreB176};
+    /// use randvib::vehicles::{TwoMassVehicle, VehicleModel};
+    /// let track = OreB176::paper(IrregularityLevel::High);
+    /// let model: VehicleModel<ConstantSpeed> = TwoMassVehicle::paper()
+    ///     .on_profile(&track, ConstantSpeed::new(30.0)?, MovingInput::Exact)?;
+    /// # Ok::<(), randvib::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// The errors of [`ProfileInput::new`] and [`on_track`](Self::on_track).
+    pub fn on_profile<S: ToShapingFilter + ?Sized, P: SpeedProfile>(
+        &self,
+        spectrum: &S,
+        speed: P,
+        model: MovingInput,
+    ) -> Result<VehicleModel<P>> {
+        self.on_track(ProfileInput::new(spectrum, speed, model)?)
     }
 
     /// The paper's outputs in its order (labels in
