@@ -47,7 +47,8 @@ impl Exponential {
         })
     }
 
-    /// Forgets the cached transition (call if the system changed between steps).
+    /// Forgets the cached transition. Never required for correctness (the cache is checked
+    /// against the system passed to each step); it only drops the memory of the last step.
     pub fn reset(&mut self) {
         self.cached_h = None;
     }
@@ -57,7 +58,16 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for Exponential {
     fn step(&mut self, system: &S, t: f64, h: f64, k: MatMut<'_, f64>) -> Result<()> {
         check_system(system, self.n, self.mid.noise_dim())?;
         check_step_args(self.n, t, h, k.as_ref(), &mut self.current)?;
-        if !(self.time_invariant && self.cached_h == Some(h)) {
+        if system.is_time_invariant() != self.time_invariant {
+            self.time_invariant = system.is_time_invariant();
+            self.cached_h = None;
+        }
+        // A cached transition is checked against a fresh read of the system's A, B, W, so a
+        // different system of the same size cannot reuse it.
+        let cached = self.time_invariant
+            && self.cached_h == Some(h)
+            && !self.mid.evaluate_if_changed(system, t + 0.5 * h)?;
+        if !cached {
             // Dropped first: a failed evaluation or discretization overwrites the workspace.
             self.cached_h = None;
             self.mid.evaluate(system, t + 0.5 * h)?;

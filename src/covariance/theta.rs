@@ -4,6 +4,7 @@ use super::{CovarianceSolver, check_step_args, check_system, kernels, same_time}
 use crate::error::{Error, Result};
 use crate::lyapunov::Lyapunov;
 use crate::lyapunov::stein::Stein;
+use crate::system::system_id;
 use crate::{LinearSystem, SystemMatrices};
 use faer::{Mat, MatMut};
 
@@ -33,6 +34,8 @@ pub struct ThetaMethod {
     end: SystemMatrices,
     /// Time at which `start` holds the system (after a step: its end time).
     start_time: Option<f64>,
+    /// The system object `start` was evaluated from ([`system_id`]).
+    source: usize,
     /// For time-invariant systems: the `h` the factorization was built for.
     factored_h: Option<f64>,
     time_invariant: bool,
@@ -72,6 +75,7 @@ impl ThetaMethod {
             start: SystemMatrices::for_system(system)?,
             end: SystemMatrices::for_system(system)?,
             start_time: None,
+            source: 0,
             factored_h: None,
             time_invariant: system.is_time_invariant(),
             lyap: Lyapunov::new(n),
@@ -106,7 +110,9 @@ impl ThetaMethod {
         self.theta
     }
 
-    /// Forgets cached system matrices (call if the system changed between steps).
+    /// Forgets cached system matrices and factorizations. Never required for correctness
+    /// (see [`CovarianceSolver::step`]: caches are checked against the system passed); it
+    /// only drops the memory of the last step.
     pub fn reset(&mut self) {
         self.start_time = None;
         self.factored_h = None;
@@ -140,17 +146,33 @@ impl ThetaMethod {
         check_system(system, self.n, self.start.noise_dim())?;
         check_step_args(self.n, t, h, k.as_ref(), &mut self.current)?;
         let theta = self.theta;
+        // Caches are keyed on the system actually passed: a time-invariant cache is checked
+        // against a fresh read of A, B, W; a time-varying start is reused only for the same
+        // object at the same time.
+        let id = system_id(system);
+        if system.is_time_invariant() != self.time_invariant {
+            self.time_invariant = system.is_time_invariant();
+            self.start_time = None;
+            self.factored_h = None;
+        }
         if self.time_invariant {
-            if self.start_time.is_none() {
+            let changed = if self.start_time.is_none() {
                 self.start.evaluate(system, t)?;
-                self.start_time = Some(t);
+                true
+            } else {
+                self.start.evaluate_if_changed(system, t)?
+            };
+            if changed {
+                self.factored_h = None;
             }
+            self.start_time = Some(t);
         } else {
-            if !self.start_time.is_some_and(|s| same_time(s, t, h)) {
+            if !(self.source == id && self.start_time.is_some_and(|s| same_time(s, t, h))) {
                 self.start.evaluate(system, t)?;
             }
             self.end.evaluate(system, t + h)?;
         }
+        self.source = id;
         let end = if self.time_invariant {
             &self.start
         } else {
@@ -263,7 +285,8 @@ impl CrankNicolson {
         ThetaMethod::crank_nicolson(system).map(Self)
     }
 
-    /// Forgets cached system matrices (call if the system changed between steps).
+    /// Forgets cached system matrices and factorizations (never required for correctness,
+    /// see [`ThetaMethod::reset`]).
     pub fn reset(&mut self) {
         self.0.reset();
     }

@@ -24,6 +24,10 @@ pub struct SystemMatrices {
     /// Forcing `f(t)`, length `n` (zero when the system has none).
     pub f: Col<f64>,
     bw: Mat<f64>,
+    /// Fresh reads of `A`, `B`, `W` for [`evaluate_if_changed`](Self::evaluate_if_changed).
+    probe_a: Mat<f64>,
+    probe_b: Mat<f64>,
+    probe_w: Mat<f64>,
 }
 
 impl SystemMatrices {
@@ -44,6 +48,9 @@ impl SystemMatrices {
             q: Mat::zeros(n, n),
             f: Col::zeros(n),
             bw: Mat::zeros(n, m),
+            probe_a: Mat::zeros(n, n),
+            probe_b: Mat::zeros(n, m),
+            probe_w: Mat::zeros(m, m),
         };
         system.noise_intensity_into(s.w.as_mut());
         check::psd("noise intensity W", s.w.as_ref())?;
@@ -98,4 +105,39 @@ impl SystemMatrices {
         }
         Ok(())
     }
+
+    /// For a cache of a time-invariant system: re-reads `A(t)`, `B(t)` and `W` from `system`
+    /// and, if any entry differs from what this workspace holds (another system of the same
+    /// size was passed, or the last evaluation failed), evaluates `system` afresh. Returns
+    /// whether it did, i.e. whether anything derived from these matrices is stale.
+    ///
+    /// Costs three matrix reads and a comparison, no `B W Bᵀ` product: cheap beside a step.
+    ///
+    /// # Errors
+    /// As [`evaluate`](Self::evaluate), when a re-evaluation is needed.
+    pub fn evaluate_if_changed<S: LinearSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+    ) -> Result<bool> {
+        if system.state_dim() != self.state_dim() || system.noise_dim() != self.noise_dim() {
+            self.evaluate(system, t)?;
+            return Ok(true);
+        }
+        system.drift_into(t, self.probe_a.as_mut());
+        system.diffusion_into(t, self.probe_b.as_mut());
+        system.noise_intensity_into(self.probe_w.as_mut());
+        let same = self.probe_a == self.a && self.probe_b == self.b && self.probe_w == self.w;
+        if !same {
+            self.evaluate(system, t)?;
+        }
+        Ok(!same)
+    }
+}
+
+/// The identity of a system object, to key caches that are valid for one system only (its
+/// address; a different object at the same address is caught where it matters by
+/// [`SystemMatrices::evaluate_if_changed`]).
+pub(crate) fn system_id<S: ?Sized>(system: &S) -> usize {
+    (system as *const S).cast::<()>() as usize
 }

@@ -27,6 +27,7 @@ pub use closure::FnSystem;
 pub use driven::{DrivenSystem, Location, Output};
 pub use linear::{Filter, LinearSystem, OutputMap};
 pub use matrices::SystemMatrices;
+pub(crate) use matrices::system_id;
 pub use mechanical::{MechanicalBuilder, Mode, Structure};
 pub use series::Series;
 pub use state_space::StateSpace;
