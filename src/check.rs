@@ -11,6 +11,24 @@ pub(crate) const SYMMETRY_RTOL: f64 = 1e-10;
 /// Relative tolerance used for positive-semidefiniteness checks of user-supplied matrices.
 pub(crate) const PSD_RTOL: f64 = 1e-10;
 
+/// The most steps, grid points or panels any loop of the crate runs for one call (time grids,
+/// speed-closure validation, quadrature panels, Monte Carlo steps): a larger count is a
+/// mistyped argument, and would run for hours instead of returning.
+pub(crate) const MAX_COUNT: usize = 1_000_000_000;
+
+/// `count` if it is at most [`MAX_COUNT`].
+pub(crate) fn count(what: &'static str, count: usize) -> Result<usize> {
+    if count > MAX_COUNT {
+        return Err(Error::OutOfRange {
+            what,
+            value: count as f64,
+            min: 0.0,
+            max: MAX_COUNT as f64,
+        });
+    }
+    Ok(count)
+}
+
 /// `x` must be finite and `> 0`.
 pub(crate) fn positive(what: &'static str, x: f64) -> Result<f64> {
     if x.is_finite() && x > 0.0 {

@@ -198,11 +198,14 @@ impl<P: SpeedProfile> ProfileInput<P> {
     /// covariance analysis in the stationary state.
     ///
     /// # Errors
-    /// As [`ShapingFilter::stationary_covariance`].
+    /// [`Error::NonFinite`] for a non-finite `t` or a covariance that overflows (the model F
+    /// transformation scales by powers of `v(t)`), and the errors of
+    /// [`ShapingFilter::stationary_covariance`].
     pub fn stationary_covariance(&self, t: f64) -> Result<Mat<f64>> {
+        crate::check::finite("time t of the stationary covariance", t)?;
         let p = self.filter.stationary_covariance()?;
-        match self.model {
-            MovingInput::Exact => Ok(p),
+        let k = match self.model {
+            MovingInput::Exact => p,
             MovingInput::Frozen => {
                 let n = self.filter.order();
                 let v = self.speed.speed(t);
@@ -214,9 +217,14 @@ impl<P: SpeedProfile> ProfileInput<P> {
                     }
                 }
                 let op = mat_mul(o.as_ref(), p.as_ref());
-                Ok(mat_mul(op.as_ref(), o.transpose()))
+                mat_mul(op.as_ref(), o.transpose())
             }
-        }
+        };
+        crate::check::finite_mat(
+            "stationary covariance of the moving input (it overflows: rescale the units)",
+            k.as_ref(),
+        )?;
+        Ok(k)
     }
 }
 

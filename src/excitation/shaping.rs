@@ -160,6 +160,14 @@ impl ShapingFilter {
                 s += self.h[i] * p[(i, j)] * self.h[j];
             }
         }
+        if !s.is_finite() {
+            return Err(Error::NonFinite {
+                what: "stationary variance H P Hᵀ of the shaping filter (it overflows: rescale the units of the profile or the level)",
+                row: 0,
+                col: 0,
+                value: s,
+            });
+        }
         Ok(s)
     }
 }

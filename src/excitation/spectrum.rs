@@ -150,10 +150,37 @@ impl SpectralLevel {
     ///
     /// # Errors
     /// [`Error::Negative`](crate::Error::Negative) or
-    /// [`Error::NonFinite`](crate::Error::NonFinite) for a negative or non-finite value.
+    /// [`Error::NonFinite`](crate::Error::NonFinite) for a negative or non-finite value;
+    /// [`Error::OutOfRange`](crate::Error::OutOfRange) for a level so large that its intensity
+    /// or its value in another convention overflows (rescale the units).
     pub fn new(value: f64, convention: Convention) -> Result<Self> {
         check::non_negative("spectral level", value)?;
-        Ok(Self { value, convention })
+        Self::checked(value, convention, "spectral level")
+    }
+
+    /// The level, if its intensity and its value in every convention are finite.
+    fn checked(value: f64, convention: Convention, what: &'static str) -> Result<Self> {
+        let level = Self { value, convention };
+        // The largest conversion factor between conventions is 4π (one-sided cyclic against
+        // two-sided angular); the intensity is at most 2π times a two-sided angular level.
+        let largest = [
+            level.intensity(),
+            level.to(Convention::ONE_SIDED_CYCLIC).value,
+            level.to(Convention::TWO_SIDED_ANGULAR).value,
+            level.to(Convention::ONE_SIDED_ANGULAR).value,
+            level.to(Convention::TWO_SIDED_CYCLIC).value,
+        ]
+        .into_iter()
+        .fold(0.0f64, f64::max);
+        if !largest.is_finite() {
+            return Err(crate::Error::OutOfRange {
+                what,
+                value,
+                min: 0.0,
+                max: f64::MAX / (8.0 * PI * PI),
+            });
+        }
+        Ok(level)
     }
 
     /// A level known to be valid (finite, non-negative), without the check.
@@ -167,10 +194,11 @@ impl SpectralLevel {
     /// As [`new`](Self::new).
     pub fn from_intensity(w: f64, convention: Convention) -> Result<Self> {
         check::non_negative("white-noise intensity W", w)?;
-        Ok(Self {
-            value: convention.white_noise_level(w),
+        Self::checked(
+            convention.white_noise_level(w),
             convention,
-        })
+            "white-noise intensity W",
+        )
     }
 
     /// The numeric value in [`convention`](Self::convention).

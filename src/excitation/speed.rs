@@ -264,7 +264,8 @@ impl SpeedProfile for PiecewiseLinearSpeed {
 /// interval of use `[t_start, t_end]`; between grid points the caller vouches for it.
 /// Without a user-supplied distance, [`distance`](SpeedProfile::distance) integrates `v` by
 /// composite 3-point Gauss–Legendre quadrature on panels no longer than the grid spacing
-/// (exact for speeds that are polynomials of degree ≤ 5 on each panel); without a
+/// (exact for speeds that are polynomials of degree ≤ 5 on each panel), and at most 10⁶ panels
+/// (far outside the validated interval they widen, so the call always returns); without a
 /// user-supplied acceleration, [`acceleration`](SpeedProfile::acceleration) is a central
 /// difference with step `1e-5 · max(1, |t|)`.
 pub struct FnSpeed<V> {
@@ -281,7 +282,7 @@ impl<V: Fn(f64) -> f64> FnSpeed<V> {
     /// [`Error::NonFinite`] for non-finite interval ends, [`Error::InvalidModel`] for an
     /// empty interval (`t_end ≤ t_start`) or fewer than two grid points,
     /// [`Error::NonPositive`] if the closure returns a speed that is not finite and strictly
-    /// positive at a grid point.
+    /// positive at a grid point, [`Error::OutOfRange`] for more than 10⁹ grid points.
     pub fn new(v: V, t_start: f64, t_end: f64, grid_points: usize) -> Result<Self> {
         check::finite("start of the speed closure's interval", t_start)?;
         check::finite("end of the speed closure's interval", t_end)?;
@@ -297,6 +298,7 @@ impl<V: Fn(f64) -> f64> FnSpeed<V> {
                 hint: "use at least two points, typically one per time step of the analysis",
             });
         }
+        check::count("grid points of the speed closure's validation", grid_points)?;
         let h = (t_end - t_start) / (grid_points - 1) as f64;
         for k in 0..grid_points {
             let t = if k + 1 == grid_points {
@@ -349,7 +351,12 @@ impl<V: Fn(f64) -> f64> SpeedProfile for FnSpeed<V> {
         if t == 0.0 {
             return 0.0;
         }
-        let panels = (t.abs() / self.panel).ceil().max(1.0);
+        // Panels no longer than the validation grid's spacing, but never more than the
+        // crate's loop cap: far outside the validated interval the panels widen instead of
+        // the quadrature running for hours.
+        let panels = (t.abs() / self.panel)
+            .ceil()
+            .clamp(1.0, check::MAX_COUNT as f64 / 1e3);
         let count = panels as usize;
         let h = t / panels;
         // 3-point Gauss–Legendre on [−1, 1]: nodes 0, ±√(3/5), weights 8/9, 5/9.

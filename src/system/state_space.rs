@@ -39,6 +39,7 @@ impl StateSpace {
     /// [`Error::NotPositiveSemidefinite`](crate::Error::NotPositiveSemidefinite) for a bad `W`.
     pub fn new(a: Mat<f64>, b: Mat<f64>, w: Mat<f64>) -> Result<Self> {
         let n = a.nrows();
+        check::positive("state dimension n (rows of A)", n as f64)?;
         check::shape("A", a.as_ref(), n, n)?;
         check::finite_mat("A", a.as_ref())?;
         check::shape("B", b.as_ref(), n, b.ncols())?;
