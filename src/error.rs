@@ -85,6 +85,45 @@ pub enum Error {
         min_eigenvalue: f64,
     },
 
+    /// A covariance passed to a step is not one: a negative variance, or a correlation beyond
+    /// ±1 (`K_ij² > K_ii K_jj`), beyond round-off.
+    #[error(
+        "{what} is not a covariance: {violation} at entry ({row}, {col}) (excess {excess:e} relative to the largest variance); pass a symmetric positive semidefinite K"
+    )]
+    NotCovariance {
+        /// Which matrix.
+        what: &'static str,
+        /// What is violated: `"negative variance"` or `"correlation beyond ±1"`.
+        violation: &'static str,
+        /// Row of the offending entry.
+        row: usize,
+        /// Column of the offending entry.
+        col: usize,
+        /// How far beyond the round-off allowance, relative to the largest variance.
+        excess: f64,
+    },
+
+    /// A covariance step produced a matrix outside the positive semidefinite cone.
+    #[error(
+        "the {scheme} step from t = {t} with h = {h} lost positive semidefiniteness: {violation} at entry ({row}, {col}) (excess {excess:e} relative to the largest variance); take smaller steps (Crank–Nicolson stays positive for h·‖A‖ below about 2) or use the exponential stepper, which is positive by construction"
+    )]
+    LostPositivity {
+        /// The stepper's name.
+        scheme: &'static str,
+        /// Start time of the step.
+        t: f64,
+        /// Step size.
+        h: f64,
+        /// What is violated: `"negative variance"` or `"correlation beyond ±1"`.
+        violation: &'static str,
+        /// Row of the offending entry.
+        row: usize,
+        /// Column of the offending entry.
+        col: usize,
+        /// How far beyond the round-off allowance, relative to the largest variance.
+        excess: f64,
+    },
+
     /// `A X + X B = C` has no unique solution: eigenvalues `λ` of `A` and `μ` of `B` satisfy
     /// `λ + μ ≈ 0`.
     #[error(

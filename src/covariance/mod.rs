@@ -27,6 +27,7 @@
 
 mod driver;
 mod exponential;
+mod guard;
 pub(crate) mod kernels;
 mod stationary;
 mod theta;

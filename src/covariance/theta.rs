@@ -1,6 +1,6 @@
 //! The θ-method (Crank–Nicolson at θ = 1/2) for the differential Lyapunov equation.
 
-use super::{CovarianceSolver, check_step_args, check_system, kernels, same_time};
+use super::{CovarianceSolver, check_step_args, check_system, guard, kernels, same_time};
 use crate::error::{Error, Result};
 use crate::lyapunov::Lyapunov;
 use crate::lyapunov::stein::Stein;
@@ -48,6 +48,17 @@ pub struct ThetaMethod {
     tmp: Mat<f64>,
     current: Mat<f64>,
     next: Mat<f64>,
+}
+
+/// The scheme's name for a given θ.
+fn scheme_name(theta: f64) -> &'static str {
+    if theta == 0.5 {
+        "crank-nicolson"
+    } else if theta == 1.0 {
+        "backward-euler"
+    } else {
+        "theta-method"
+    }
 }
 
 /// Steps for which the Stein iteration is not tried again after it declined a step.
@@ -145,6 +156,7 @@ impl ThetaMethod {
     ) -> Result<()> {
         check_system(system, self.n, self.start.noise_dim())?;
         check_step_args(self.n, t, h, k.as_ref(), &mut self.current)?;
+        guard::check_input("covariance K on entry to the step", k.as_ref())?;
         let theta = self.theta;
         // Caches are keyed on the system actually passed: a time-invariant cache is checked
         // against a fresh read of A, B, W; a time-varying start is reused only for the same
@@ -216,6 +228,7 @@ impl ThetaMethod {
             }
             self.lyap.solve(self.rhs.as_ref(), self.next.as_mut())?;
         }
+        guard::check_output(scheme_name(theta), t, h, self.next.as_ref())?;
         if solved {
             // The Stein path has checked every entry of K₁ for finiteness.
             let mut k = k;
@@ -242,13 +255,7 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for ThetaMethod {
     }
 
     fn name(&self) -> &'static str {
-        if self.theta == 0.5 {
-            "crank-nicolson"
-        } else if self.theta == 1.0 {
-            "backward-euler"
-        } else {
-            "theta-method"
-        }
+        scheme_name(self.theta)
     }
 
     fn order(&self) -> u32 {

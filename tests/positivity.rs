@@ -1,0 +1,145 @@
+//! Positivity is guarded in every stepper: a step given something that is not a covariance,
+//! or producing one outside the positive semidefinite cone, returns a typed error naming the
+//! step; it never clamps or returns a negative variance as `Ok`.
+
+use faer::{Mat, mat};
+use randvib::covariance::{CovarianceSolver, CrankNicolson, Exponential, ThetaMethod};
+use randvib::{Error, LinearSystem, StateSpace};
+
+fn ou() -> StateSpace {
+    StateSpace::new(mat![[-1.0]], mat![[1.0]], mat![[1.0]]).unwrap()
+}
+
+fn oscillator(omega: f64, zeta: f64) -> StateSpace {
+    StateSpace::new(
+        mat![[0.0, 1.0], [-omega * omega, -2.0 * zeta * omega]],
+        mat![[0.0], [1.0]],
+        mat![[1.0]],
+    )
+    .unwrap()
+}
+
+fn steppers<S: LinearSystem>(sys: &S) -> Vec<Box<dyn CovarianceSolver<S>>> {
+    vec![
+        Box::new(CrankNicolson::new(sys).unwrap()),
+        Box::new(ThetaMethod::new(sys, 1.0).unwrap()),
+        Box::new(ThetaMethod::new(sys, 0.75).unwrap()),
+        Box::new(Exponential::new(sys).unwrap()),
+    ]
+}
+
+#[test]
+fn crank_nicolson_at_a_huge_step_is_an_error_not_a_negative_variance() {
+    // y' = −y + w, K₀ = 10, h = 20: the Crank–Nicolson amplification (1 − h/2)/(1 + h/2) is
+    // −0.82, so K₁ = 0.67·10 − … would be −8.10.
+    let sys = ou();
+    let mut k = mat![[10.0]];
+    let e = CrankNicolson::new(&sys)
+        .unwrap()
+        .step(&sys, 0.0, 20.0, k.as_mut())
+        .unwrap_err();
+    match e {
+        Error::LostPositivity {
+            scheme,
+            t,
+            h,
+            row,
+            col,
+            ..
+        } => {
+            assert_eq!(
+                (scheme, t, h, row, col),
+                ("crank-nicolson", 0.0, 20.0, 0, 0)
+            );
+        }
+        other => panic!("{other}"),
+    }
+    assert!(e.to_string().contains("exponential stepper"));
+    assert_eq!(k[(0, 0)], 10.0, "K keeps the last good covariance");
+    // The exponential step is exact here: e^{−40}·10 + (1 − e^{−40})/2.
+    let mut k = mat![[10.0]];
+    Exponential::new(&sys)
+        .unwrap()
+        .step(&sys, 0.0, 20.0, k.as_mut())
+        .unwrap();
+    assert!((k[(0, 0)] - 0.5).abs() < 1e-15);
+}
+
+#[test]
+fn every_stepper_rejects_an_input_that_is_not_a_covariance() {
+    let sys = oscillator(2.0, 0.1);
+    for mut s in steppers(&sys) {
+        let name = s.name();
+        let mut indefinite = mat![[-1.0, 0.0], [0.0, 1.0]];
+        let e = s.step(&sys, 0.0, 0.01, indefinite.as_mut()).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                Error::NotCovariance {
+                    violation: "negative variance",
+                    row: 0,
+                    col: 0,
+                    ..
+                }
+            ),
+            "{name}: {e}"
+        );
+        let mut correlated = mat![[1.0, 2.0], [2.0, 1.0]];
+        let e = s.step(&sys, 0.0, 0.01, correlated.as_mut()).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                Error::NotCovariance {
+                    violation: "correlation beyond ±1",
+                    row: 1,
+                    col: 0,
+                    ..
+                }
+            ),
+            "{name}: {e}"
+        );
+        let mut asymmetric = mat![[1.0, 0.5], [0.0, 1.0]];
+        let e = s.step(&sys, 0.0, 0.01, asymmetric.as_mut()).unwrap_err();
+        assert!(matches!(e, Error::NotSymmetric { .. }), "{name}: {e}");
+        // Round-off asymmetry and a singular covariance are accepted.
+        let mut fine = mat![[1.0, 1.0 + 1e-15], [1.0, 1.0]];
+        s.step(&sys, 0.0, 0.01, fine.as_mut()).unwrap();
+        let mut zero = Mat::<f64>::zeros(2, 2);
+        s.step(&sys, 0.0, 0.01, zero.as_mut()).unwrap();
+    }
+}
+
+#[test]
+fn a_lightly_damped_oscillator_at_a_coarse_step_is_caught_or_positive() {
+    // Sweep step sizes and rank-deficient starts: every Ok result is a covariance; the
+    // θ-method must fail somewhere in the sweep (it is not positive for large h‖A‖), the
+    // exponential stepper never.
+    let sys = oscillator(10.0, 0.01);
+    let mut theta_failed = 0;
+    for h in [0.01, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0] {
+        for k0 in [mat![[1.0, 0.0], [0.0, 0.0]], mat![[0.0, 0.0], [0.0, 100.0]]] {
+            for mut s in steppers(&sys) {
+                let mut k = k0.clone();
+                let mut failed = false;
+                for i in 0..50 {
+                    match s.step(&sys, i as f64 * h, h, k.as_mut()) {
+                        Ok(()) => {
+                            assert!(k[(0, 0)] >= 0.0 && k[(1, 1)] >= 0.0, "{}", s.name());
+                            assert!(k[(1, 0)].powi(2) <= k[(0, 0)] * k[(1, 1)] * (1.0 + 1e-9));
+                        }
+                        Err(Error::LostPositivity { .. }) => {
+                            failed = true;
+                            break;
+                        }
+                        Err(e) => panic!("{}: {e}", s.name()),
+                    }
+                }
+                if failed {
+                    assert_ne!(s.name(), "exponential");
+                    theta_failed += 1;
+                }
+            }
+        }
+    }
+    assert!(theta_failed > 0);
+}
