@@ -1,8 +1,8 @@
 //! Benches of the algebraic Lyapunov and Sylvester solvers.
 //!
-//! - `lyap/{n}`: `factor(A)` + `solve(C)` of `A X + X Aᵀ = C` (automatic method choice);
-//! - `sylvester/{n}`: `factor(A, B)` + `solve(C)` of `A X + X B = C`;
-//! - `lyap_factor_solve_cn/6`: the Crank–Nicolson covariance step's call, `N K + K Nᵀ = R`
+//! - `lyap/{n}`: `factor(A)` + `solve(Q)` of `A X + X Aᵀ + Q = 0` (automatic method choice);
+//! - `sylvester/{n}`: `factor(A, B)` + `solve(C)` of `A X + X B + C = 0`;
+//! - `lyap_factor_solve_cn/6`: the Crank–Nicolson covariance step's equation, `N K + K Nᵀ = R`
 //!   with `N = (I − hA)/2` and a fresh `A` every iteration (generation not timed);
 //! - `lyap_method/{direct,schur}/{n}`: both methods for small `n`, to locate the crossover
 //!   recorded in `randvib::lyapunov::DIRECT_AUTO_MAX`.
@@ -15,39 +15,13 @@ use randvib::lyapunov::{Lyapunov, LyapunovMethod, Sylvester};
 use std::hint::black_box;
 use std::time::Duration;
 
-struct SplitMix64(u64);
+#[path = "../tests/common/mod.rs"]
+mod common;
 
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
-    fn matrix(&mut self, m: usize, n: usize) -> Mat<f64> {
-        let mut a = Mat::zeros(m, n);
-        for j in 0..n {
-            for i in 0..m {
-                a[(i, j)] = self.uniform();
-            }
-        }
-        a
-    }
-    fn stable(&mut self, n: usize) -> Mat<f64> {
-        let mut a = self.matrix(n, n);
-        let shift = (n as f64).sqrt() + 1.0;
-        for i in 0..n {
-            a[(i, i)] -= shift;
-        }
-        a
-    }
-}
+use common::SplitMix as SplitMix64;
 
-/// (A, −Q, B, C) as in the SciPy script: A stable, Q = G Gᵀ, B stable, C random.
+/// (A, Q, B, C) as in the SciPy script: A stable, Q = G Gᵀ, B stable, C random (this crate
+/// puts the known term on the left: `A X + X Aᵀ + Q = 0`, `A X + X B + C = 0`).
 fn problem(n: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>) {
     let mut rng = SplitMix64(n as u64);
     let a = rng.stable(n);
@@ -55,7 +29,7 @@ fn problem(n: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>) {
     let q = &g * g.transpose();
     let b = rng.stable(n);
     let c = rng.matrix(n, n);
-    (a, -q, b, c)
+    (a, q, b, c)
 }
 
 fn configure(
@@ -116,7 +90,8 @@ fn bench_cn(cr: &mut Criterion) {
     let h = 1e-3;
     let mut rng = SplitMix64(2024);
     let g = rng.matrix(n, n);
-    let r = &g * g.transpose();
+    // N K + K Nᵀ = R is `solve(−R)` in the crate's convention.
+    let minus_r = -(&g * g.transpose());
     let mut solver = Lyapunov::new(n);
     let mut k = Mat::zeros(n, n);
     group.bench_function(BenchmarkId::from_parameter(n), |bch| {
@@ -127,7 +102,7 @@ fn bench_cn(cr: &mut Criterion) {
             },
             |nmat| {
                 solver.factor(nmat.as_ref()).unwrap();
-                solver.solve(r.as_ref(), k.as_mut()).unwrap();
+                solver.solve(minus_r.as_ref(), k.as_mut()).unwrap();
             },
             BatchSize::SmallInput,
         )

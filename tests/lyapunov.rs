@@ -3,13 +3,13 @@
 //! direct and the Bartels–Stewart paths, and every error variant.
 
 use randvib::Error;
-use randvib::faer::linalg::solvers::{DenseSolveCore, Solve};
+use randvib::faer::linalg::solvers::DenseSolveCore;
 use randvib::faer::{Mat, MatRef};
 use randvib::lyapunov::{DIRECT_MAX, Lyapunov, LyapunovMethod, Sylvester, lyap, sylvester};
 
 mod common;
 
-use common::{SplitMix as SplitMix64, fro};
+use common::{SplitMix as SplitMix64, fro, kronecker_sylvester};
 
 /// ‖A X + X Aᵀ + Q‖ / (‖A‖‖X‖ + ‖Q‖).
 fn lyap_residual(a: MatRef<'_, f64>, x: MatRef<'_, f64>, q: MatRef<'_, f64>) -> f64 {
@@ -40,40 +40,14 @@ fn assert_exactly_symmetric(x: MatRef<'_, f64>) {
     }
 }
 
-/// Solves with a given method: factor + solve of A X + X Aᵀ = −Q.
+/// Solves with a given method: factor + solve of A X + X Aᵀ + Q = 0.
 fn solve_with(method: LyapunovMethod, a: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Mat<f64> {
     let n = a.nrows();
     let mut solver = Lyapunov::with_method(n, method).unwrap();
     solver.factor(a).unwrap();
-    let c = -q.to_owned();
     let mut x = Mat::zeros(n, n);
-    solver.solve(c.as_ref(), x.as_mut()).unwrap();
+    solver.solve(q, x.as_mut()).unwrap();
     x
-}
-
-/// Dense reference: (I ⊗ A + B ᵀ⊗ I) vec X = vec C by faer's LU.
-fn kronecker_sylvester(a: MatRef<'_, f64>, b: MatRef<'_, f64>, c: MatRef<'_, f64>) -> Mat<f64> {
-    let (m, n) = (a.nrows(), b.nrows());
-    let mut k = Mat::<f64>::zeros(m * n, m * n);
-    for j in 0..n {
-        for i in 0..m {
-            let row = i + m * j;
-            for p in 0..m {
-                k[(row, p + m * j)] += a[(i, p)];
-            }
-            for p in 0..n {
-                k[(row, i + m * p)] += b[(p, j)];
-            }
-        }
-    }
-    let mut rhs = Mat::<f64>::zeros(m * n, 1);
-    for j in 0..n {
-        for i in 0..m {
-            rhs[(i + m * j, 0)] = c[(i, j)];
-        }
-    }
-    let sol = k.partial_piv_lu().solve(&rhs);
-    Mat::from_fn(m, n, |i, j| sol[(i + m * j, 0)])
 }
 
 #[test]
@@ -126,7 +100,7 @@ fn nonsymmetric_right_hand_side_matches_kronecker() {
             let mut solver = Lyapunov::with_method(n, method).unwrap();
             solver.factor(a.as_ref()).unwrap();
             let mut x = Mat::zeros(n, n);
-            solver.solve(c.as_ref(), x.as_mut()).unwrap();
+            solver.solve((-&c).as_ref(), x.as_mut()).unwrap();
             let d = fro((&x - &reference).as_ref()) / fro(reference.as_ref());
             assert!(
                 d <= 1e-11,
@@ -134,7 +108,7 @@ fn nonsymmetric_right_hand_side_matches_kronecker() {
             );
             // A symmetric C afterwards still gives an exactly symmetric X (lazy skew factor).
             let s = &c + c.transpose();
-            solver.solve(s.as_ref(), x.as_mut()).unwrap();
+            solver.solve((-&s).as_ref(), x.as_mut()).unwrap();
             assert_exactly_symmetric(x.as_ref());
             let sref = kronecker_sylvester(a.as_ref(), a.transpose(), s.as_ref());
             let d = fro((&x - &sref).as_ref()) / fro(sref.as_ref());
@@ -193,7 +167,7 @@ fn crank_nicolson_matrices_reuse_the_workspace() {
         let nmat = Mat::from_fn(n, n, |i, j| 0.5 * (f64::from(i == j) - h * a[(i, j)]));
         let r = rng.psd(n);
         solver.factor(nmat.as_ref()).unwrap();
-        solver.solve(r.as_ref(), x.as_mut()).unwrap();
+        solver.solve((-&r).as_ref(), x.as_mut()).unwrap();
         let res = lyap_residual(nmat.as_ref(), x.as_ref(), (-&r).as_ref());
         assert!(res <= 1e-14, "residual {res:e}");
         assert_exactly_symmetric(x.as_ref());
@@ -217,7 +191,7 @@ fn sylvester_residuals_rectangular() {
         let a = rng.stable(m);
         let b = rng.stable(n);
         let c = rng.matrix(m, n);
-        let x = sylvester(a.as_ref(), b.as_ref(), c.as_ref()).unwrap();
+        let x = sylvester(a.as_ref(), b.as_ref(), (-&c).as_ref()).unwrap();
         let r = sylv_residual(a.as_ref(), b.as_ref(), x.as_ref(), c.as_ref());
         assert!(r <= 1e-13, "({m}, {n}): residual {r:e}");
         if m * n <= 64 {
@@ -235,7 +209,7 @@ fn sylvester_residuals_rectangular() {
         let c = rng.matrix(7, 5);
         solver.factor(a.as_ref(), b.as_ref()).unwrap();
         let mut x = Mat::zeros(7, 5);
-        solver.solve(c.as_ref(), x.as_mut()).unwrap();
+        solver.solve((-&c).as_ref(), x.as_mut()).unwrap();
         let reference = kronecker_sylvester(a.as_ref(), b.as_ref(), c.as_ref());
         let d = fro((&x - &reference).as_ref()) / fro(reference.as_ref());
         assert!(d <= 1e-11, "differs from Kronecker by {d:e}");
@@ -274,7 +248,8 @@ fn closed_forms() {
 #[allow(clippy::excessive_precision)] // the digits exactly as SciPy printed them
 fn matches_scipy() {
     // Values from tests/reference/lyapunov_scipy.py (SciPy 1.17.1,
-    // solve_continuous_lyapunov(A, -Q) and solve_sylvester(A, B, C)).
+    // solve_continuous_lyapunov(A, -Q) and solve_sylvester(A, B, C); this crate's convention
+    // puts the known term on the left, so the inputs are Q and −C).
     let a = Mat::from_fn(4, 4, |i, j| {
         [
             [-1.0, 2.0, 0.5, 0.0],
@@ -363,7 +338,7 @@ fn matches_scipy() {
             }
         }
     }
-    let x = sylvester(a.as_ref(), b.as_ref(), c.as_ref()).unwrap();
+    let x = sylvester(a.as_ref(), b.as_ref(), (-&c).as_ref()).unwrap();
     for i in 0..4 {
         for j in 0..3 {
             assert!((x[(i, j)] - x_sylv[i][j]).abs() <= 1e-14, "({i},{j})");
@@ -576,4 +551,54 @@ fn shape_and_finiteness_errors() {
         .nrows(),
         0
     );
+}
+
+/// Every public entry point solves its equation with the known term on the left:
+/// `A X + X Aᵀ + Q = 0` and `A X + X B + C = 0` (SciPy's functions take `−Q`, `−C`).
+#[test]
+fn one_sign_convention_for_every_entry_point() {
+    let scalar = |v: f64| Mat::from_fn(1, 1, |_, _| v);
+    // −X − X + 2 = 0 ⇒ X = 1.
+    let (a, q) = (scalar(-1.0), scalar(2.0));
+    assert_eq!(lyap(a.as_ref(), q.as_ref()).unwrap()[(0, 0)], 1.0);
+    for method in [
+        LyapunovMethod::Auto,
+        LyapunovMethod::Direct,
+        LyapunovMethod::BartelsStewart,
+    ] {
+        let mut solver = Lyapunov::with_method(1, method).unwrap();
+        solver.factor(a.as_ref()).unwrap();
+        let mut x = scalar(0.0);
+        solver.solve(q.as_ref(), x.as_mut()).unwrap();
+        assert_eq!(x[(0, 0)], 1.0, "{method:?}");
+    }
+    // −X − 3 X + 4 = 0 ⇒ X = 1.
+    let (b, c) = (scalar(-3.0), scalar(4.0));
+    assert_eq!(
+        sylvester(a.as_ref(), b.as_ref(), c.as_ref()).unwrap()[(0, 0)],
+        1.0
+    );
+    let mut syl = Sylvester::new(1, 1);
+    syl.factor(a.as_ref(), b.as_ref()).unwrap();
+    let mut x = scalar(0.0);
+    syl.solve(c.as_ref(), x.as_mut()).unwrap();
+    assert_eq!(x[(0, 0)], 1.0);
+    // Non-symmetric known terms: the residuals of the stated equations vanish.
+    let mut rng = SplitMix64(3);
+    for n in [2usize, 5, 10] {
+        let a = rng.stable(n);
+        let b = rng.stable(n);
+        let c = rng.matrix(n, n);
+        for method in [LyapunovMethod::Direct, LyapunovMethod::BartelsStewart] {
+            let mut solver = Lyapunov::with_method(n, method).unwrap();
+            solver.factor(a.as_ref()).unwrap();
+            let mut x = Mat::zeros(n, n);
+            solver.solve(c.as_ref(), x.as_mut()).unwrap();
+            let r = lyap_residual(a.as_ref(), x.as_ref(), c.as_ref());
+            assert!(r <= 1e-13, "n = {n}, {method:?}: residual {r:e}");
+        }
+        let x = sylvester(a.as_ref(), b.as_ref(), c.as_ref()).unwrap();
+        let r = sylv_residual(a.as_ref(), b.as_ref(), x.as_ref(), (-&c).as_ref());
+        assert!(r <= 1e-13, "n = {n}: Sylvester residual {r:e}");
+    }
 }

@@ -2,10 +2,13 @@
 //! against an independent reference, free-body detection, white-force use, and every
 //! validation error with its message.
 
-use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef, mat};
 use randvib::system::{Location, MechanicalBuilder, Output, Structure};
 use randvib::{Error, LinearSystem};
+
+mod common;
+
+use common::lyapunov_kron;
 
 fn paper_builder() -> MechanicalBuilder {
     MechanicalBuilder::new()
@@ -195,29 +198,6 @@ fn free_body_is_detected_and_has_a_zero_eigenvalue() {
         .build()
         .unwrap();
     assert!(s.floating_dofs().is_empty());
-}
-
-/// Stationary `A K + K Aᵀ + Q = 0` by a Kronecker solve (independent of the crate's solvers).
-fn lyapunov_kron(a: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Mat<f64> {
-    let n = a.nrows();
-    let mut big = Mat::<f64>::zeros(n * n, n * n);
-    for j in 0..n {
-        for i in 0..n {
-            let row = i + n * j; // vec index of K[i, j]
-            for k in 0..n {
-                big[(row, k + n * j)] += a[(i, k)]; // (A K)[i, j]
-                big[(row, i + n * k)] += a[(j, k)]; // (K Aᵀ)[i, j]
-            }
-        }
-    }
-    let mut rhs = Mat::<f64>::zeros(n * n, 1);
-    for j in 0..n {
-        for i in 0..n {
-            rhs[(i + n * j, 0)] = -q[(i, j)];
-        }
-    }
-    let x = big.partial_piv_lu().solve(&rhs);
-    Mat::from_fn(n, n, |i, j| x[(i + n * j, 0)])
 }
 
 /// White force on a grounded SDOF: var x = W/(2 c k), var x' = W/(2 c m) (closed form).

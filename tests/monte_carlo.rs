@@ -2,35 +2,17 @@
 //!
 //! All runs are seeded; path counts are small so the file runs in a few seconds.
 
-use faer::prelude::Solve;
 use faer::{Col, Mat, MatMut, MatRef, mat};
 use randvib::discretize::Discretization;
 use randvib::monte_carlo::{Ensemble, MonteCarlo, Progress, Scheme, Snapshot};
 use randvib::{Error, FnSystem, LinearSystem, OutputMap, StateSpace};
 use std::f64::consts::PI;
 
-// --- helpers ------------------------------------------------------------------------------
+mod common;
 
-/// Stationary covariance: A K + K Aᵀ + Q = 0 by the Kronecker form (dense LU, small n).
-fn lyapunov_kron(a: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Mat<f64> {
-    let n = a.nrows();
-    let big = Mat::from_fn(n * n, n * n, |r, c| {
-        let (i, j) = (r % n, r / n);
-        let (k, l) = (c % n, c / n);
-        let mut v = 0.0;
-        if j == l {
-            v += a[(i, k)];
-        }
-        if i == k {
-            v += a[(j, l)];
-        }
-        v
-    });
-    let rhs = Mat::from_fn(n * n, 1, |r, _| -q[(r % n, r / n)]);
-    let x = big.partial_piv_lu().solve(&rhs);
-    let k = Mat::from_fn(n, n, |i, j| x[(i + j * n, 0)]);
-    Mat::from_fn(n, n, |i, j| 0.5 * (k[(i, j)] + k[(j, i)]))
-}
+use common::lyapunov_kron;
+
+// --- helpers ------------------------------------------------------------------------------
 
 /// Checks the sample standard deviations against exact ones: the exact value must lie in the
 /// 95 % interval for at least 90 % of the (output, time) pairs and never be more than 4.5

@@ -3,14 +3,17 @@
 //! frequency-domain integral, cross-checked with scipy in tests/reference/vehicle_modes.py),
 //! acceleration rows, time-varying filter outputs, and the typed errors.
 
-use faer::linalg::solvers::Solve;
-use faer::{Col, Mat, MatMut, MatRef, mat};
+use faer::{Col, Mat, MatMut, mat};
 use randvib::system::{
     DrivenSystem, Location, MechanicalBuilder, Output, Series, StateSpace, SystemMatrices,
 };
 use randvib::vehicles::{TwoMassParameters, TwoMassVehicle};
 use randvib::{Error, LinearSystem, OutputMap};
 use std::f64::consts::PI;
+
+mod common;
+
+use common::lyapunov_kron;
 
 const ORE_A: f64 = 4.032e-7;
 const ORE_RA: f64 = 0.0206;
@@ -102,30 +105,6 @@ fn eval_c<S: LinearSystem + OutputMap>(s: &S, t: f64) -> Mat<f64> {
     let mut c = Mat::zeros(s.output_dim(), s.state_dim());
     s.output_into(t, c.as_mut());
     c
-}
-
-/// Stationary `A K + K Aᵀ + Q = 0` by a Kronecker solve with faer's LU (independent of the
-/// crate's Lyapunov solvers).
-fn lyapunov_kron(a: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Mat<f64> {
-    let n = a.nrows();
-    let mut big = Mat::<f64>::zeros(n * n, n * n);
-    for j in 0..n {
-        for i in 0..n {
-            let row = i + n * j;
-            for k in 0..n {
-                big[(row, k + n * j)] += a[(i, k)];
-                big[(row, i + n * k)] += a[(j, k)];
-            }
-        }
-    }
-    let mut rhs = Mat::<f64>::zeros(n * n, 1);
-    for j in 0..n {
-        for i in 0..n {
-            rhs[(i + n * j, 0)] = -q[(i, j)];
-        }
-    }
-    let x = big.partial_piv_lu().solve(&rhs);
-    Mat::from_fn(n, n, |i, j| 0.5 * (x[(i + n * j, 0)] + x[(j + n * i, 0)]))
 }
 
 /// Stationary covariance of a time-invariant (or frozen at `t`) system.

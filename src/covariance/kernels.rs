@@ -1,9 +1,11 @@
-//! The steppers' allocation-free combinations of products (explicit part, congruence,
-//! symmetric load and checked store), on owned `Mat` workspaces; the product itself is
-//! [`crate::linalg::small::product`].
+//! The steppers' allocation-free combinations of products (explicit part, congruence), on
+//! owned `Mat` workspaces; the product, the symmetric load and the checked store are the
+//! small-kernel layer's ([`crate::linalg::small`]).
 
-pub(crate) use crate::linalg::small::product;
-use faer::{Mat, MatMut, MatRef};
+pub(crate) use crate::linalg::small::{
+    load_symmetric, product, store_checked_mat as store_checked,
+};
+use faer::{Mat, MatRef};
 
 /// `out = K + alpha (A K + K Aᵀ) + c0 Q0 + c1 Q1`, symmetric by construction; `tmp` receives
 /// `A K`. `k`, `q0`, `q1` are symmetric (only their lower triangles are read).
@@ -57,52 +59,4 @@ pub(crate) fn congruence_plus(
             out[(j, i)] = v;
         }
     }
-}
-
-/// Copies the user's `k` into the owned workspace `dst`, symmetrizing (the steppers' input is
-/// symmetric up to the caller's round-off), and reports the first non-finite entry.
-pub(crate) fn load_symmetric(
-    dst: &mut Mat<f64>,
-    k: MatRef<'_, f64>,
-) -> Option<(usize, usize, f64)> {
-    let n = k.nrows();
-    for j in 0..n {
-        for i in j..n {
-            let (a, b) = (k[(i, j)], k[(j, i)]);
-            if !a.is_finite() {
-                return Some((i, j, a));
-            }
-            if !b.is_finite() {
-                return Some((j, i, b));
-            }
-            let v = if i == j { a } else { 0.5 * (a + b) };
-            dst[(i, j)] = v;
-            dst[(j, i)] = v;
-        }
-    }
-    None
-}
-
-/// Copies `src` into the user's `k` if every entry is finite; otherwise leaves `k` untouched
-/// and returns the first offending entry.
-pub(crate) fn store_checked(k: MatMut<'_, f64>, src: &Mat<f64>) -> Option<(usize, usize, f64)> {
-    if let Some(bad) = first_non_finite(src.as_ref()) {
-        return Some(bad);
-    }
-    let mut k = k;
-    k.copy_from(src);
-    None
-}
-
-/// The first non-finite entry, if any.
-pub(crate) fn first_non_finite(m: MatRef<'_, f64>) -> Option<(usize, usize, f64)> {
-    for j in 0..m.ncols() {
-        for i in 0..m.nrows() {
-            let v = m[(i, j)];
-            if !v.is_finite() {
-                return Some((i, j, v));
-            }
-        }
-    }
-    None
 }

@@ -192,7 +192,7 @@ impl ThetaMethod {
                 self.lyap.factor(self.lhs.as_ref())?;
                 self.factored_h = if self.time_invariant { Some(h) } else { None };
             }
-            self.lyap.solve(self.rhs.as_ref(), self.next.as_mut())?;
+            self.lyap.solve_rhs(self.rhs.as_ref(), self.next.as_mut())?;
         }
         if solved {
             // The Stein path has checked every entry of K₁ for finiteness.

@@ -36,10 +36,8 @@
 #![allow(clippy::needless_range_loop)] // index loops read best in these dense kernels
 
 use crate::error::{Error, Result};
-use crate::linalg::expm::{
-    B3, B5, B7, B9, B13, DEGREES, THETA, dim, lincomb, lu_in_place, lu_solve, mm, mm_acc,
-    mm_nt_acc, norm1, pow2,
-};
+use crate::linalg::expm::{B3, B5, B7, B9, B13, DEGREES, THETA, lincomb, pow2};
+use crate::linalg::small::{Acc, Op, by_size, dim, gemm, lu_factor, lu_solve, norm1};
 use faer::MatRef;
 
 /// Number of `n × n` buffers the workspace holds.
@@ -174,15 +172,12 @@ impl Discretization {
         if self.n == 0 {
             return Ok(());
         }
-        macro_rules! go {
-            ($($k:literal)*) => {
-                match self.n {
-                    $($k => { self.van_loan::<$k>(a, q, h)?; if g { self.gamma_run::<$k>(a, h)?; } })*
-                    _ => { self.van_loan::<0>(a, q, h)?; if g { self.gamma_run::<0>(a, h)?; } }
-                }
-            };
-        }
-        go!(1 2 3 4 5 6 7 8 9 10 11 12);
+        by_size!(self.n, N => {
+            self.van_loan::<N>(a, q, h)?;
+            if g {
+                self.gamma_run::<N>(a, h)?;
+            }
+        });
         Ok(())
     }
 
@@ -245,12 +240,12 @@ impl Discretization {
         }
         // Powers M², M⁴, M⁶ of M̃ = [[-X, Q̃], [0, Xᵀ]] (even powers are [[P, R], [0, Pᵀ]]).
         // M² = [[X², −X Q̃ + Q̃ Xᵀ], [0, (X²)ᵀ]].
-        mm::<N>(n, m2a, x, x);
-        mm::<N>(n, m2b, x, qt);
+        gemm::<N>(n, m2a, x, Op::N, x, Op::N, Acc::Replace);
+        gemm::<N>(n, m2b, x, Op::N, qt, Op::N, Acc::Replace);
         for v in m2b.iter_mut() {
             *v = -*v;
         }
-        mm_nt_acc::<N>(n, m2b, 1.0, qt, x);
+        gemm::<N>(n, m2b, qt, Op::N, x, Op::T, Acc::Add(1.0));
         ev_mul::<N>(n, m4a, m4b, m2a, m2b, m2a, m2b);
         ev_mul::<N>(n, m6a, m6b, m4a, m4b, m2a, m2b);
         // Degree and scaling from d_p = ‖M^p‖₁^{1/p} (Al-Mohy & Higham 2009, Algorithm 5.1,
@@ -415,26 +410,29 @@ impl Discretization {
             }
         }
         // U = M W: U₁₁ = −X W₁ =: −u, U₁₂ = −X W₂ + Q̃ W₁ᵀ.
-        mm::<N>(n, u, x, wa);
-        mm::<N>(n, u12, x, wb);
+        gemm::<N>(n, u, x, Op::N, wa, Op::N, Acc::Replace);
+        gemm::<N>(n, u12, x, Op::N, wb, Op::N, Acc::Replace);
         for v in u12.iter_mut() {
             *v = -*v;
         }
-        mm_nt_acc::<N>(n, u12, 1.0, qt, wa);
+        gemm::<N>(n, u12, qt, Op::N, wa, Op::T, Acc::Add(1.0));
         // Φ = (V₁ − u)⁻¹ (V₁ + u).
         for k in 0..nn {
             den[k] = va[k] - u[k];
             phi[k] = va[k] + u[k];
         }
         let perm = &mut self.perm[..n];
-        lu_in_place::<N>(n, den, perm, "Padé denominator of the Van Loan exponential")?;
+        lu_factor::<N>(n, den, perm).check(
+            "Padé denominator of the Van Loan exponential",
+            "the matrix is too ill-conditioned for its Padé approximant; check the input for extreme or non-finite values",
+        )?;
         lu_solve::<N>(n, den, perm, phi, n);
         // Q_d = (V₁ − u)⁻¹ [V₂ + U₁₂ − (V₂ − U₁₂) Φᵀ] / c.
         for k in 0..nn {
             rhs[k] = vb[k] + u12[k];
             ta[k] = vb[k] - u12[k];
         }
-        mm_nt_acc::<N>(n, rhs, -1.0, ta, phi);
+        gemm::<N>(n, rhs, ta, Op::N, phi, Op::T, Acc::Add(-1.0));
         lu_solve::<N>(n, den, perm, rhs, n);
         let inv_c = 1.0 / c;
         for j in 0..n {
@@ -446,9 +444,9 @@ impl Discretization {
         }
         // Doubling.
         for _ in 0..s {
-            mm::<N>(n, ta, phi, qd); // Φ Q
+            gemm::<N>(n, ta, phi, Op::N, qd, Op::N, Acc::Replace); // Φ Q
             tb.copy_from_slice(qd);
-            mm_nt_acc::<N>(n, tb, 1.0, ta, phi); // Q + Φ Q Φᵀ
+            gemm::<N>(n, tb, ta, Op::N, phi, Op::T, Acc::Add(1.0)); // Q + Φ Q Φᵀ
             for j in 0..n {
                 for i in 0..=j {
                     let v = 0.5 * (tb[i + j * n] + tb[j + i * n]);
@@ -456,7 +454,7 @@ impl Discretization {
                     qd[j + i * n] = v;
                 }
             }
-            mm::<N>(n, ta, phi, phi);
+            gemm::<N>(n, ta, phi, Op::N, phi, Op::N, Acc::Replace);
             phi.copy_from_slice(ta);
         }
         for (k, &v) in phi.iter().chain(qd.iter()).enumerate() {
@@ -518,21 +516,21 @@ impl Discretization {
         lincomb::<N>(n, g, &[], 1.0 / fact);
         for k in (0..kmax).rev() {
             fact /= (k + 2) as f64;
-            mm::<N>(n, t, x, g);
+            gemm::<N>(n, t, x, Op::N, g, Op::N, Acc::Replace);
             lincomb::<N>(n, g, &[(1.0, t)], 1.0 / fact);
         }
         // Γ_τ = τ G, Φ_τ = I + X G.
         for k in 0..nn {
             gamma[k] = tau * g[k];
         }
-        mm::<N>(n, p, x, g);
+        gemm::<N>(n, p, x, Op::N, g, Op::N, Acc::Replace);
         for i in 0..n {
             p[i + i * n] += 1.0;
         }
         for _ in 0..s {
             g.copy_from_slice(gamma);
-            mm_acc::<N>(n, gamma, 1.0, p, g);
-            mm::<N>(n, t, p, p);
+            gemm::<N>(n, gamma, p, Op::N, g, Op::N, Acc::Add(1.0));
+            gemm::<N>(n, t, p, Op::N, p, Op::N, Acc::Replace);
             p.copy_from_slice(t);
         }
         for (k, &v) in gamma.iter().enumerate() {
@@ -561,9 +559,9 @@ fn ev_mul<const N: usize>(
     ra: &[f64],
     rb: &[f64],
 ) {
-    mm::<N>(n, oa, pa, ra);
-    mm::<N>(n, ob, pa, rb);
-    mm_nt_acc::<N>(n, ob, 1.0, pb, ra);
+    gemm::<N>(n, oa, pa, Op::N, ra, Op::N, Acc::Replace);
+    gemm::<N>(n, ob, pa, Op::N, rb, Op::N, Acc::Replace);
+    gemm::<N>(n, ob, pb, Op::N, ra, Op::T, Acc::Add(1.0));
 }
 
 /// 1-norm of `[[±P, R], [0, Pᵀ]]`: columns of the first block are columns of `P`, those of

@@ -18,7 +18,7 @@
 //! the distance), with the single output `u`.
 
 use super::rational::RationalSpectrum;
-use super::small::{lyapunov, require_stable, transfer};
+use super::small::{require_stable, transfer};
 use super::spectrum::Convention;
 use crate::check;
 use crate::error::{Error, Result};
@@ -146,12 +146,12 @@ impl ShapingFilter {
         Convention::TWO_SIDED_ANGULAR.convert_density(self.output_psd(omega), to)
     }
 
-    /// The stationary covariance `P` of the state: `F P + P Fᵀ + G W Gᵀ = 0` (Kronecker solve,
-    /// meant for filter orders of a few states).
+    /// The stationary covariance `P` of the state: `F P + P Fᵀ + G W Gᵀ = 0`
+    /// ([`crate::lyapunov::lyap`]).
     ///
     /// # Errors
-    /// [`Error::Singular`] if the Lyapunov operator is singular (cannot happen for a filter
-    /// that passed the stability check, barring extreme scaling).
+    /// [`Error::SingularEquation`] if the Lyapunov operator is singular (cannot happen for a
+    /// filter that passed the stability check, barring extreme scaling).
     pub fn stationary_covariance(&self) -> Result<Mat<f64>> {
         let n = self.order();
         let mut q = Mat::<f64>::zeros(n, n);
@@ -160,7 +160,7 @@ impl ShapingFilter {
                 q[(i, j)] = self.g[i] * self.intensity * self.g[j];
             }
         }
-        lyapunov(self.f.as_ref(), q.as_ref())
+        crate::lyapunov::lyap(self.f.as_ref(), q.as_ref())
     }
 
     /// The stationary variance `σ²_u = H P Hᵀ`.

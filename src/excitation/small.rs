@@ -1,57 +1,20 @@
 //! Small dense kernels used at construction time by the excitation filters (module-private):
-//! real and complex Gaussian elimination, the Kronecker-form Lyapunov solve for filter orders
-//! of a few states, and the eigenvalue-based stability check.
+//! the real solve (the crate's LU), complex Gaussian elimination for frequency responses, and
+//! the eigenvalue-based stability check.
 
 use crate::error::{Error, Result};
+use crate::linalg::small::lu::solve_once;
 use faer::{Mat, MatRef};
 
-/// Solves `a x = b` in place (`a` is `n × n`, column-major in a `Mat`), by Gaussian elimination
-/// with partial pivoting. `b` is overwritten with `x`.
-pub(crate) fn solve_real(what: &'static str, mut a: Mat<f64>, b: &mut [f64]) -> Result<()> {
-    let n = a.nrows();
-    let scale = crate::check::max_abs(a.as_ref()).max(f64::MIN_POSITIVE);
-    for k in 0..n {
-        let mut p = k;
-        for i in (k + 1)..n {
-            if a[(i, k)].abs() > a[(p, k)].abs() {
-                p = i;
-            }
-        }
-        let pivot = a[(p, k)];
-        if pivot.abs() <= 1e-14 * scale {
-            return Err(Error::Singular {
-                what,
-                col: k,
-                pivot: pivot.abs(),
-                hint: "the filter must be observable and stable (no two eigenvalues of F summing to zero)",
-            });
-        }
-        if p != k {
-            for j in 0..n {
-                let t = a[(k, j)];
-                a[(k, j)] = a[(p, j)];
-                a[(p, j)] = t;
-            }
-            b.swap(k, p);
-        }
-        for i in (k + 1)..n {
-            let l = a[(i, k)] / pivot;
-            if l != 0.0 {
-                for j in k..n {
-                    a[(i, j)] -= l * a[(k, j)];
-                }
-                b[i] -= l * b[k];
-            }
-        }
-    }
-    for k in (0..n).rev() {
-        let mut s = b[k];
-        for j in (k + 1)..n {
-            s -= a[(k, j)] * b[j];
-        }
-        b[k] = s / a[(k, k)];
-    }
-    Ok(())
+/// Solves `a x = b` in place (`a` is `n × n`) with the crate's LU
+/// ([`crate::linalg::small::lu`]). `b` is overwritten with `x`.
+pub(crate) fn solve_real(what: &'static str, a: Mat<f64>, b: &mut [f64]) -> Result<()> {
+    solve_once(
+        what,
+        "the filter must be observable and stable (no two eigenvalues of F summing to zero)",
+        a.as_ref(),
+        b,
+    )
 }
 
 /// A complex number as `(re, im)`, enough arithmetic for frequency responses.
@@ -159,42 +122,6 @@ pub(crate) fn transfer(f: MatRef<'_, f64>, g: &[f64], h: &[f64], omega: f64) -> 
         y = y.add(Cx::new(*hk, 0.0).mul(*xk));
     }
     y
-}
-
-/// Solves `f P + P fᵀ + q = 0` for symmetric `P` by the Kronecker form
-/// `(I ⊗ f + f ⊗ I) vec P = −vec q` (intended for a handful of states).
-pub(crate) fn lyapunov(f: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Result<Mat<f64>> {
-    let n = f.nrows();
-    let nn = n * n;
-    let mut k = Mat::<f64>::zeros(nn, nn);
-    // vec index of P[(i, j)] is i + j n.
-    for j in 0..n {
-        for i in 0..n {
-            let row = i + j * n;
-            for l in 0..n {
-                // (f P)[(i, j)] = Σ_l f[(i, l)] P[(l, j)]
-                k[(row, l + j * n)] += f[(i, l)];
-                // (P fᵀ)[(i, j)] = Σ_l P[(i, l)] f[(j, l)]
-                k[(row, i + l * n)] += f[(j, l)];
-            }
-        }
-    }
-    let mut rhs: Vec<f64> = (0..nn).map(|idx| -q[(idx % n, idx / n)]).collect();
-    solve_real("Lyapunov equation of the shaping filter", k, &mut rhs)?;
-    let mut p = Mat::<f64>::zeros(n, n);
-    for j in 0..n {
-        for i in 0..n {
-            p[(i, j)] = rhs[i + j * n];
-        }
-    }
-    for j in 0..n {
-        for i in (j + 1)..n {
-            let s = 0.5 * (p[(i, j)] + p[(j, i)]);
-            p[(i, j)] = s;
-            p[(j, i)] = s;
-        }
-    }
-    Ok(p)
 }
 
 /// `f` must be asymptotically stable: every eigenvalue in the open left half-plane.

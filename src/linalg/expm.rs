@@ -19,6 +19,7 @@
 #![allow(clippy::needless_range_loop)] // index loops read best in these dense kernels
 
 use crate::error::{Error, Result};
+use crate::linalg::small::{Acc, Op, by_size, dim, gemm, lu_factor, lu_solve, norm1};
 use faer::{Mat, MatMut, MatRef};
 
 /// Backward-error bounds `θ_m` for degrees 3, 5, 7, 9, 13 (Higham 2005, Table 2.3).
@@ -107,174 +108,6 @@ pub(crate) fn pow2(s: u32) -> f64 {
     f64::from_bits(((1023 + s as u64) & 0x7ff) << 52)
 }
 
-/// Size used by the kernels: the compile-time size `N` when non-zero, else the runtime `n`.
-#[inline(always)]
-pub(crate) const fn dim<const N: usize>(n: usize) -> usize {
-    if N > 0 { N } else { n }
-}
-
-/// `c = a b` for column-major `n × n` slices.
-#[inline(always)]
-pub(crate) fn mm<const N: usize>(n: usize, c: &mut [f64], a: &[f64], b: &[f64]) {
-    let n = dim::<N>(n);
-    let (c, a, b) = (&mut c[..n * n], &a[..n * n], &b[..n * n]);
-    for j in 0..n {
-        let cj = &mut c[j * n..(j + 1) * n];
-        cj.fill(0.0);
-        for k in 0..n {
-            let bkj = b[k + j * n];
-            let ak = &a[k * n..(k + 1) * n];
-            for (ci, ai) in cj.iter_mut().zip(ak) {
-                *ci += ai * bkj;
-            }
-        }
-    }
-}
-
-/// `c += alpha · a bᵀ` for column-major `n × n` slices.
-#[inline(always)]
-pub(crate) fn mm_nt_acc<const N: usize>(n: usize, c: &mut [f64], alpha: f64, a: &[f64], b: &[f64]) {
-    let n = dim::<N>(n);
-    let (c, a, b) = (&mut c[..n * n], &a[..n * n], &b[..n * n]);
-    for j in 0..n {
-        let cj = &mut c[j * n..(j + 1) * n];
-        for k in 0..n {
-            let bjk = alpha * b[j + k * n];
-            let ak = &a[k * n..(k + 1) * n];
-            for (ci, ai) in cj.iter_mut().zip(ak) {
-                *ci += ai * bjk;
-            }
-        }
-    }
-}
-
-/// `c += alpha · a b` for column-major `n × n` slices.
-#[inline(always)]
-pub(crate) fn mm_acc<const N: usize>(n: usize, c: &mut [f64], alpha: f64, a: &[f64], b: &[f64]) {
-    let n = dim::<N>(n);
-    let (c, a, b) = (&mut c[..n * n], &a[..n * n], &b[..n * n]);
-    for j in 0..n {
-        let cj = &mut c[j * n..(j + 1) * n];
-        for k in 0..n {
-            let bkj = alpha * b[k + j * n];
-            let ak = &a[k * n..(k + 1) * n];
-            for (ci, ai) in cj.iter_mut().zip(ak) {
-                *ci += ai * bkj;
-            }
-        }
-    }
-}
-
-/// 1-norm (largest column sum of absolute values) of a column-major `n × n` slice.
-#[inline(always)]
-pub(crate) fn norm1<const N: usize>(n: usize, a: &[f64]) -> f64 {
-    let n = dim::<N>(n);
-    let mut best = 0.0f64;
-    for j in 0..n {
-        let s: f64 = a[j * n..(j + 1) * n].iter().map(|x| x.abs()).sum();
-        // `max` would drop a NaN; keep it visible.
-        if s > best || s.is_nan() {
-            best = s;
-        }
-    }
-    best
-}
-
-/// In-place LU factorization with partial pivoting of a column-major `n × n` slice; the row
-/// permutation goes to `perm` (`perm[k]` is the row swapped with row `k` at step `k`).
-///
-/// # Errors
-/// [`Error::Singular`] naming `what` when a pivot is zero, non-finite, or below
-/// `n · ε · max|a|`.
-pub(crate) fn lu_in_place<const N: usize>(
-    n: usize,
-    a: &mut [f64],
-    perm: &mut [usize],
-    what: &'static str,
-) -> Result<()> {
-    let n = dim::<N>(n);
-    let a = &mut a[..n * n];
-    let mut scale = 0.0f64;
-    for x in a.iter() {
-        scale = scale.max(x.abs());
-    }
-    let tiny = scale * f64::EPSILON * n as f64;
-    for k in 0..n {
-        let mut p = k;
-        let mut best = a[k + k * n].abs();
-        for i in (k + 1)..n {
-            let v = a[i + k * n].abs();
-            if v > best {
-                best = v;
-                p = i;
-            }
-        }
-        if !best.is_finite() || best <= tiny {
-            return Err(Error::Singular {
-                what,
-                col: k,
-                pivot: best,
-                hint: "the matrix is too ill-conditioned for its Padé approximant; check the input for extreme or non-finite values",
-            });
-        }
-        perm[k] = p;
-        if p != k {
-            for j in 0..n {
-                a.swap(k + j * n, p + j * n);
-            }
-        }
-        let inv = 1.0 / a[k + k * n];
-        for i in (k + 1)..n {
-            a[i + k * n] *= inv;
-        }
-        for j in (k + 1)..n {
-            let akj = a[k + j * n];
-            if akj != 0.0 {
-                for i in (k + 1)..n {
-                    a[i + j * n] -= a[i + k * n] * akj;
-                }
-            }
-        }
-    }
-    Ok(())
-}
-
-/// Solves `LU x = P b` in place for the `n × n` right-hand side `b`, given the output of
-/// [`lu_in_place`].
-#[inline(always)]
-pub(crate) fn lu_solve<const N: usize>(
-    n: usize,
-    lu: &[f64],
-    perm: &[usize],
-    b: &mut [f64],
-    ncols: usize,
-) {
-    let n = dim::<N>(n);
-    for c in 0..ncols {
-        let x = &mut b[c * n..(c + 1) * n];
-        for k in 0..n {
-            x.swap(k, perm[k]);
-        }
-        for k in 0..n {
-            let xk = x[k];
-            if xk != 0.0 {
-                for i in (k + 1)..n {
-                    x[i] -= lu[i + k * n] * xk;
-                }
-            }
-        }
-        for k in (0..n).rev() {
-            let xk = x[k] / lu[k + k * n];
-            x[k] = xk;
-            if xk != 0.0 {
-                for i in 0..k {
-                    x[i] -= lu[i + k * n] * xk;
-                }
-            }
-        }
-    }
-}
-
 /// `dst = Σ coef_k · mats_k` plus `diag · I`, for column-major `n × n` slices.
 #[inline(always)]
 pub(crate) fn lincomb<const N: usize>(
@@ -351,15 +184,7 @@ impl Expm {
         if n == 0 {
             return Ok(());
         }
-        macro_rules! go {
-            ($($k:literal)*) => {
-                match n {
-                    $($k => self.run::<$k>(a, out),)*
-                    _ => self.run::<0>(a, out),
-                }
-            };
-        }
-        go!(1 2 3 4 5 6 7 8 9 10 11 12)
+        by_size!(n, N => self.run::<N>(a, out))
     }
 
     fn run<const N: usize>(&mut self, a: MatRef<'_, f64>, mut out: MatMut<'_, f64>) -> Result<()> {
@@ -395,7 +220,7 @@ impl Expm {
                 *e *= f;
             }
         }
-        mm::<N>(n, a2, x, x);
+        gemm::<N>(n, a2, x, Op::N, x, Op::N, Acc::Replace);
         match DEGREES[idx] {
             3 => {
                 let b = &B3;
@@ -404,60 +229,58 @@ impl Expm {
             }
             5 => {
                 let b = &B5;
-                mm::<N>(n, a4, a2, a2);
+                gemm::<N>(n, a4, a2, Op::N, a2, Op::N, Acc::Replace);
                 lincomb::<N>(n, w, &[(b[5], a4), (b[3], a2)], b[1]);
                 lincomb::<N>(n, v, &[(b[4], a4), (b[2], a2)], b[0]);
             }
             7 => {
                 let b = &B7;
-                mm::<N>(n, a4, a2, a2);
-                mm::<N>(n, a6, a4, a2);
+                gemm::<N>(n, a4, a2, Op::N, a2, Op::N, Acc::Replace);
+                gemm::<N>(n, a6, a4, Op::N, a2, Op::N, Acc::Replace);
                 lincomb::<N>(n, w, &[(b[7], a6), (b[5], a4), (b[3], a2)], b[1]);
                 lincomb::<N>(n, v, &[(b[6], a6), (b[4], a4), (b[2], a2)], b[0]);
             }
             9 => {
                 let b = &B9;
-                mm::<N>(n, a4, a2, a2);
-                mm::<N>(n, a6, a4, a2);
+                gemm::<N>(n, a4, a2, Op::N, a2, Op::N, Acc::Replace);
+                gemm::<N>(n, a6, a4, Op::N, a2, Op::N, Acc::Replace);
                 // a8 stored in p temporarily.
-                mm::<N>(n, p, a4, a4);
+                gemm::<N>(n, p, a4, Op::N, a4, Op::N, Acc::Replace);
                 lincomb::<N>(n, w, &[(b[9], p), (b[7], a6), (b[5], a4), (b[3], a2)], b[1]);
                 lincomb::<N>(n, v, &[(b[8], p), (b[6], a6), (b[4], a4), (b[2], a2)], b[0]);
             }
             _ => {
                 let b = &B13;
-                mm::<N>(n, a4, a2, a2);
-                mm::<N>(n, a6, a4, a2);
+                gemm::<N>(n, a4, a2, Op::N, a2, Op::N, Acc::Replace);
+                gemm::<N>(n, a6, a4, Op::N, a2, Op::N, Acc::Replace);
                 lincomb::<N>(n, p, &[(b[13], a6), (b[11], a4), (b[9], a2)], 0.0);
-                mm::<N>(n, w, a6, p);
+                gemm::<N>(n, w, a6, Op::N, p, Op::N, Acc::Replace);
                 lincomb::<N>(n, p, &[(1.0, w), (b[7], a6), (b[5], a4), (b[3], a2)], b[1]);
                 w.copy_from_slice(p);
                 lincomb::<N>(n, p, &[(b[12], a6), (b[10], a4), (b[8], a2)], 0.0);
-                mm::<N>(n, v, a6, p);
+                gemm::<N>(n, v, a6, Op::N, p, Op::N, Acc::Replace);
                 lincomb::<N>(n, p, &[(1.0, v), (b[6], a6), (b[4], a4), (b[2], a2)], b[0]);
                 v.copy_from_slice(p);
             }
         }
         // U = X W; r = V + U, p = V − U; result = p⁻¹ r.
-        mm::<N>(n, u, x, w);
+        gemm::<N>(n, u, x, Op::N, w, Op::N, Acc::Replace);
         for k in 0..nn {
             r[k] = v[k] + u[k];
             p[k] = v[k] - u[k];
         }
-        lu_in_place::<N>(
-            n,
-            p,
-            &mut self.perm,
+        lu_factor::<N>(n, p, &mut self.perm).check(
             "Padé denominator of the matrix exponential",
+            "the matrix is too ill-conditioned for its Padé approximant; check the input for extreme or non-finite values",
         )?;
         lu_solve::<N>(n, p, &self.perm, r, n);
         // Squaring: ping-pong between r and u.
         let mut cur_in_r = true;
         for _ in 0..s {
             if cur_in_r {
-                mm::<N>(n, u, r, r);
+                gemm::<N>(n, u, r, Op::N, r, Op::N, Acc::Replace);
             } else {
-                mm::<N>(n, r, u, u);
+                gemm::<N>(n, r, u, Op::N, u, Op::N, Acc::Replace);
             }
             cur_in_r = !cur_in_r;
         }
@@ -505,36 +328,5 @@ mod tests {
         assert_eq!(select_degree(THETA[4] * 8.0), (4, 3));
         assert_eq!(select_degree(THETA[4] * 8.0 * 1.000001), (4, 4));
         assert_eq!(pow2(10), 1024.0);
-    }
-
-    #[test]
-    fn singular_lu_is_a_typed_error() {
-        let mut a = vec![1.0, 2.0, 2.0, 4.0];
-        let mut perm = vec![0; 2];
-        let err = lu_in_place::<0>(2, &mut a, &mut perm, "test matrix").unwrap_err();
-        assert!(
-            matches!(
-                err,
-                Error::Singular {
-                    what: "test matrix",
-                    col: 1,
-                    ..
-                }
-            ),
-            "{err:?}"
-        );
-        let mut z = vec![0.0; 4];
-        assert!(lu_in_place::<2>(2, &mut z, &mut perm, "zero").is_err());
-    }
-
-    #[test]
-    fn lu_solves() {
-        // [[0, 2], [3, 1]] x = [4, 5] → x = [1, 2]
-        let mut a = vec![0.0, 3.0, 2.0, 1.0];
-        let mut perm = vec![0; 2];
-        lu_in_place::<0>(2, &mut a, &mut perm, "t").unwrap();
-        let mut b = vec![4.0, 5.0];
-        lu_solve::<0>(2, &a, &perm, &mut b, 1);
-        assert!((b[0] - 1.0).abs() < 1e-15 && (b[1] - 2.0).abs() < 1e-15);
     }
 }

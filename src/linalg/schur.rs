@@ -3,7 +3,7 @@
 
 use crate::check;
 use crate::error::{Error, Result};
-use crate::linalg::small::{norm2, pythag};
+use crate::linalg::small::{norm2, pythag, simd};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::evd::hessenberg::{hessenberg_in_place, hessenberg_in_place_scratch};
 use faer::linalg::householder::{
@@ -436,25 +436,11 @@ pub(crate) fn hqr(
     wr: &mut [f64],
     wi: &mut [f64],
 ) -> core::result::Result<(), usize> {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked above).
-        return unsafe { hqr_avx2(h, n, z, wr, wi) };
-    }
-    hqr_impl(h, n, z, wr, wi)
-}
-
-/// [`hqr`] compiled for AVX2 (wider vectors in the column updates of `H` and `Z`).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn hqr_avx2(
-    h: &mut [f64],
-    n: usize,
-    z: Option<&mut [f64]>,
-    wr: &mut [f64],
-    wi: &mut [f64],
-) -> core::result::Result<(), usize> {
-    hqr_impl(h, n, z, wr, wi)
+    // Wider vectors in the column updates of `H` and `Z` where the CPU has them.
+    simd::dispatch(
+        #[inline(always)]
+        || hqr_impl(h, n, z, wr, wi),
+    )
 }
 
 #[inline(always)]

@@ -8,7 +8,7 @@
 //! [`super::DIRECT_AUTO_MAX`]. The skew system is only factored when a non-symmetric `C`
 //! actually arrives.
 
-use crate::linalg::small::{lu_in_place, lu_solve_in_place};
+use crate::linalg::small::{LuInfo, by_size, lu_factor, lu_solve, simd};
 
 /// Position of the symmetric unknown `X(i, j)`, `i ≤ j`, in packed upper storage.
 #[inline(always)]
@@ -22,10 +22,9 @@ const fn skew_index(i: usize, j: usize) -> usize {
     j * (j.wrapping_sub(1)) / 2 + i
 }
 
-/// Builds the `m×m` matrix (`m = n(n+1)/2`) of `L` on symmetric matrices and returns its
-/// largest absolute entry.
+/// Builds the `m×m` matrix (`m = n(n+1)/2`) of `L` on symmetric matrices.
 #[inline(always)]
-fn build_sym(a: &[f64], n: usize, mat: &mut [f64]) -> f64 {
+fn build_sym(a: &[f64], n: usize, mat: &mut [f64]) {
     let m = n * (n + 1) / 2;
     let mat = &mut mat[..m * m];
     let a = &a[..n * n];
@@ -51,12 +50,11 @@ fn build_sym(a: &[f64], n: usize, mat: &mut [f64]) -> f64 {
             }
         }
     }
-    mat.iter().fold(0.0f64, |s, v| s.max(v.abs()))
 }
 
 /// Builds the `m×m` matrix (`m = n(n−1)/2`) of `L` on skew-symmetric matrices.
 #[inline(always)]
-fn build_skew(a: &[f64], n: usize, mat: &mut [f64]) -> f64 {
+fn build_skew(a: &[f64], n: usize, mat: &mut [f64]) {
     let m = n * n.saturating_sub(1) / 2;
     let mat = &mut mat[..m * m];
     mat.fill(0.0);
@@ -79,72 +77,35 @@ fn build_skew(a: &[f64], n: usize, mat: &mut [f64]) -> f64 {
             }
         }
     }
-    mat.iter().fold(0.0f64, |s, v| s.max(v.abs()))
 }
 
-/// Factors the symmetric system for `A` (`n×n` column-major). Returns
-/// `(smallest pivot, largest entry)` of the system matrix.
+/// Factors the symmetric system for `A` (`n×n` column-major); `N = 0` stands for "size
+/// known only at run time" (taken from `a.len()`).
 #[inline(always)]
-fn factor_sym_impl(a: &[f64], n: usize, mat: &mut [f64], piv: &mut [usize]) -> (f64, f64) {
-    let m = n * (n + 1) / 2;
-    let big = build_sym(a, n, mat);
-    (lu_in_place(mat, piv, m), big)
-}
-
-#[inline(always)]
-fn solve_sym_impl(mat: &[f64], piv: &[usize], n: usize, rhs: &mut [f64]) {
-    lu_solve_in_place(mat, piv, rhs, n * (n + 1) / 2);
-}
-
-/// `N = 0` stands for "size known only at run time" (taken from `a.len()`).
-#[inline(always)]
-fn factor_sym_with<const N: usize>(a: &[f64], mat: &mut [f64], piv: &mut [usize]) -> (f64, f64) {
+fn factor_sym_with<const N: usize>(a: &[f64], mat: &mut [f64], piv: &mut [usize]) -> LuInfo {
     let n = if N == 0 { a.len().isqrt() } else { N };
-    factor_sym_impl(a, n, mat, piv)
+    build_sym(a, n, mat);
+    lu_factor::<0>(n * (n + 1) / 2, mat, piv)
 }
 
 #[inline(always)]
 fn solve_sym_with<const N: usize>(mat: &[f64], piv: &[usize], rhs: &mut [f64], n: usize) {
     let n = if N == 0 { n } else { N };
-    solve_sym_impl(mat, piv, n, rhs)
+    lu_solve::<0>(n * (n + 1) / 2, mat, piv, rhs, 1);
 }
 
-/// Whether the running CPU has AVX2 (checked once, then a cached load).
-#[cfg(target_arch = "x86_64")]
-#[inline]
-fn has_avx2() -> bool {
-    std::is_x86_feature_detected!("avx2")
-}
-
-/// The same kernels compiled for AVX2 (4-wide vectors), chosen at run time.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn factor_sym_avx2(a: &[f64], mat: &mut [f64], piv: &mut [usize], n: usize) -> (f64, f64) {
-    by_size!(n, factor_sym_with, a, mat, piv)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn solve_sym_avx2(mat: &[f64], piv: &[usize], rhs: &mut [f64], n: usize) {
-    by_size!(n, solve_sym_with, mat, piv, rhs, n)
-}
-
-fn factor_sym(a: &[f64], mat: &mut [f64], piv: &mut [usize], n: usize) -> (f64, f64) {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2() {
-        // SAFETY: the CPU supports AVX2 (checked above).
-        return unsafe { factor_sym_avx2(a, mat, piv, n) };
-    }
-    by_size!(n, factor_sym_with, a, mat, piv)
+fn factor_sym(a: &[f64], mat: &mut [f64], piv: &mut [usize], n: usize) -> LuInfo {
+    simd::dispatch(
+        #[inline(always)]
+        || by_size!(n, N => factor_sym_with::<N>(a, mat, piv)),
+    )
 }
 
 fn solve_sym(mat: &[f64], piv: &[usize], rhs: &mut [f64], n: usize) {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2() {
-        // SAFETY: the CPU supports AVX2 (checked above).
-        return unsafe { solve_sym_avx2(mat, piv, rhs, n) };
-    }
-    by_size!(n, solve_sym_with, mat, piv, rhs, n)
+    simd::dispatch(
+        #[inline(always)]
+        || by_size!(n, N => solve_sym_with::<N>(mat, piv, rhs, n)),
+    )
 }
 
 /// Workspace of the direct path.
@@ -185,8 +146,8 @@ impl Direct {
         &self.a
     }
 
-    /// Factors the symmetric system; returns `(smallest pivot, largest entry)`.
-    pub(crate) fn factor(&mut self) -> (f64, f64) {
+    /// Factors the symmetric system.
+    pub(crate) fn factor(&mut self) -> LuInfo {
         self.skew_ready = false;
         factor_sym(&self.a, &mut self.sym, &mut self.sym_piv, self.n)
     }
@@ -196,14 +157,14 @@ impl Direct {
         self.skew_ready
     }
 
-    /// Factors the skew system; returns `(smallest pivot, largest entry)`.
-    pub(crate) fn factor_skew(&mut self) -> (f64, f64) {
+    /// Factors the skew system.
+    pub(crate) fn factor_skew(&mut self) -> LuInfo {
         let n = self.n;
         let m = n * n.saturating_sub(1) / 2;
-        let big = build_skew(&self.a, n, &mut self.skew);
-        let p = lu_in_place(&mut self.skew, &mut self.skew_piv, m);
+        build_skew(&self.a, n, &mut self.skew);
+        let info = lu_factor::<0>(m, &mut self.skew, &mut self.skew_piv);
         self.skew_ready = true;
-        (p, big)
+        info
     }
 
     /// Solves for the symmetric part: reads the upper triangle of `c` (`n×n` column-major)
@@ -235,7 +196,7 @@ impl Direct {
                 self.rhs[skew_index(i, j)] = k[i + n * j];
             }
         }
-        lu_solve_in_place(&self.skew, &self.skew_piv, &mut self.rhs, m);
+        lu_solve::<0>(m, &self.skew, &self.skew_piv, &mut self.rhs, 1);
         for j in 0..n {
             for i in 0..j {
                 let v = self.rhs[skew_index(i, j)];

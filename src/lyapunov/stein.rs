@@ -30,6 +30,7 @@
 //!
 //! A symmetric `R` gives an exactly symmetric `X`: every update is symmetrized.
 
+use crate::linalg::small::{Acc, Op, by_size, gemm, pivot_search, simd};
 use faer::Mat;
 
 /// Most doublings tried before giving up (`X` then holds `2^MAX_DOUBLINGS` terms).
@@ -48,49 +49,6 @@ pub(crate) struct Stein {
     t: Vec<f64>,
     w1: Vec<f64>,
     w2: Vec<f64>,
-}
-
-/// `dst = a · b` (`n×n` column-major).
-#[inline(always)]
-fn mul(dst: &mut [f64], a: &[f64], b: &[f64], n: usize) {
-    let (dst, a, b) = (&mut dst[..n * n], &a[..n * n], &b[..n * n]);
-    for j in 0..n {
-        let d = &mut dst[j * n..(j + 1) * n];
-        let bj = &b[j * n..(j + 1) * n];
-        d.copy_from_slice(&a[..n]);
-        let f = bj[0];
-        for v in d.iter_mut() {
-            *v *= f;
-        }
-        for p in 1..n {
-            let f = bj[p];
-            let ap = &a[p * n..(p + 1) * n];
-            for (v, x) in d.iter_mut().zip(ap) {
-                *v += x * f;
-            }
-        }
-    }
-}
-
-/// `dst = a · bᵀ` (`n×n` column-major).
-#[inline(always)]
-fn mul_t(dst: &mut [f64], a: &[f64], b: &[f64], n: usize) {
-    let (dst, a, b) = (&mut dst[..n * n], &a[..n * n], &b[..n * n]);
-    for j in 0..n {
-        let d = &mut dst[j * n..(j + 1) * n];
-        d.copy_from_slice(&a[..n]);
-        let f = b[j];
-        for v in d.iter_mut() {
-            *v *= f;
-        }
-        for p in 1..n {
-            let f = b[j + n * p];
-            let ap = &a[p * n..(p + 1) * n];
-            for (v, x) in d.iter_mut().zip(ap) {
-                *v += x * f;
-            }
-        }
-    }
 }
 
 /// `x ← x + (z + zᵀ)/2` on the upper triangle, mirrored (exactly symmetric `x`).
@@ -130,15 +88,15 @@ fn doubling<const N: usize>(
             return false;
         }
         // X ← X + T X Tᵀ
-        mul(w1, t, x, n);
-        mul_t(w2, w1, t, n);
+        gemm::<0>(n, w1, t, Op::N, x, Op::N, Acc::Replace);
+        gemm::<0>(n, w2, w1, Op::N, t, Op::T, Acc::Replace);
         add_sym(x, w2, n);
         // ‖T²‖_F ≤ ‖T‖_F²: the remainder T² X (T²)ᵀ is already negligible.
         if nt * nt <= tol {
             return x[..n * n].iter().all(|v| v.is_finite());
         }
         // T ← T²
-        mul(w1, t, t, n);
+        gemm::<0>(n, w1, t, Op::N, t, Op::N, Acc::Replace);
         t[..n * n].copy_from_slice(&w1[..n * n]);
         nt = frob2(&t[..n * n]);
     }
@@ -147,6 +105,14 @@ fn doubling<const N: usize>(
 
 /// Gauss–Jordan elimination with partial pivoting on `[P | rhs]`: overwrites `rhs` with
 /// `P⁻¹ rhs` (`p` is destroyed). Returns the smallest pivot modulus (0 if `P` is singular).
+///
+/// This is deliberately not the shared LU of [`crate::linalg::small::lu`]: it is the inner
+/// kernel of every time-varying θ-method step, eliminating above and below the pivot in one
+/// sweep over `[P | rhs]` with `n` right-hand sides at once. The LU followed by `n` triangular
+/// solves gives a differently rounded `S` at every step (a behaviour change of the steppers)
+/// for no saving. It shares the pivot search; its acceptance level [`PIVOT_MIN`] is a
+/// conditioning requirement of the iteration (below it the step falls back to the general
+/// solver), not a singularity threshold.
 #[inline(always)]
 fn gauss_jordan(p: &mut [f64], rhs: &mut [f64], n: usize) -> f64 {
     let (p, rhs) = (&mut p[..n * n], &mut rhs[..n * n]);
@@ -154,15 +120,7 @@ fn gauss_jordan(p: &mut [f64], rhs: &mut [f64], n: usize) -> f64 {
     let mut mult = [0.0f64; MAX_STACK];
     let mult = &mut mult[..n];
     for k in 0..n {
-        let mut ip = k;
-        let mut big = p[k + n * k].abs();
-        for i in (k + 1)..n {
-            let v = p[i + n * k].abs();
-            if v > big {
-                big = v;
-                ip = i;
-            }
-        }
+        let (ip, big) = pivot_search(&p[k * n..(k + 1) * n], k);
         min_pivot = min_pivot.min(big);
         if big == 0.0 {
             return 0.0;
@@ -237,11 +195,11 @@ fn body<const N: usize>(
         return false;
     }
     // w1 = (I + S) R, w2 = w1 (I + S)ᵀ.
-    mul(w1, t, r, n);
+    gemm::<0>(n, w1, t, Op::N, r, Op::N, Acc::Replace);
     for (v, q) in w1[..n * n].iter_mut().zip(r) {
         *v += q;
     }
-    mul_t(w2, w1, t, n);
+    gemm::<0>(n, w2, w1, Op::N, t, Op::T, Acc::Replace);
     for (v, q) in w2[..n * n].iter_mut().zip(&w1[..n * n]) {
         *v += q;
     }
@@ -266,29 +224,10 @@ fn body_dispatch(
     w2: &mut [f64],
     n: usize,
 ) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-        // SAFETY: the CPU supports AVX2 and FMA (checked above).
-        return unsafe { body_avx2(a, c, r, x, t, w1, w2, n) };
-    }
-    by_size!(n, body, a, c, r, x, t, w1, w2, n)
-}
-
-/// The same kernel compiled for AVX2 + FMA, chosen at run time.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn body_avx2(
-    a: &[f64],
-    c: f64,
-    r: &[f64],
-    x: &mut [f64],
-    t: &mut [f64],
-    w1: &mut [f64],
-    w2: &mut [f64],
-    n: usize,
-) -> bool {
-    by_size!(n, body, a, c, r, x, t, w1, w2, n)
+    simd::dispatch(
+        #[inline(always)]
+        || by_size!(n, N => body::<N>(a, c, r, x, t, w1, w2, n)),
+    )
 }
 
 impl Stein {

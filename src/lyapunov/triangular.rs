@@ -4,8 +4,6 @@
 //! rows. `blocks` lists the first row of every diagonal block of a quasi-triangular matrix,
 //! followed by its dimension as a sentinel.
 
-use crate::linalg::small::solve_small;
-
 /// Fills `blocks` with the block starts of the quasi-triangular `t` (`n×n`) and the sentinel
 /// `n`; returns the number of blocks.
 pub(crate) fn block_starts(t: &[f64], n: usize, blocks: &mut [usize]) -> usize {
@@ -244,4 +242,69 @@ pub(crate) fn sylvester_tri(
             }
         }
     }
+}
+
+/// Solves the `p×p` system `M x = b` (`p ≤ 4`, `M` column-major with leading dimension 4) by
+/// Gaussian elimination with complete pivoting. A pivot smaller than `smin` is replaced by
+/// `smin` (so the result stays finite); the return value says whether that happened.
+///
+/// This is deliberately not the shared partial-pivoting LU of
+/// [`crate::linalg::small::lu`]: the Bartels–Stewart block solves follow LAPACK's `dlasy2`,
+/// whose complete pivoting and perturbation of tiny pivots to `smin` keep the block solution
+/// finite and bounded for nearly singular blocks (close eigenvalue pairs `λ + μ ≈ 0`), where
+/// the singularity decision has already been taken from the eigenvalues.
+fn solve_small(p: usize, m: &mut [f64; 16], b: &mut [f64; 4], smin: f64) -> bool {
+    let mut perm = [0usize, 1, 2, 3];
+    let mut perturbed = false;
+    for k in 0..p {
+        let (mut ip, mut jp, mut big) = (k, k, -1.0f64);
+        for j in k..p {
+            for i in k..p {
+                let v = m[i + 4 * j].abs();
+                if v > big {
+                    big = v;
+                    ip = i;
+                    jp = j;
+                }
+            }
+        }
+        if ip != k {
+            for j in 0..p {
+                m.swap(k + 4 * j, ip + 4 * j);
+            }
+            b.swap(k, ip);
+        }
+        if jp != k {
+            for i in 0..p {
+                m.swap(i + 4 * k, i + 4 * jp);
+            }
+            perm.swap(k, jp);
+        }
+        if m[k + 4 * k].abs() < smin {
+            m[k + 4 * k] = smin;
+            perturbed = true;
+        }
+        let piv = m[k + 4 * k];
+        for i in (k + 1)..p {
+            let f = m[i + 4 * k] / piv;
+            if f != 0.0 {
+                for j in (k + 1)..p {
+                    m[i + 4 * j] -= f * m[k + 4 * j];
+                }
+                b[i] -= f * b[k];
+            }
+        }
+    }
+    let mut x = [0.0f64; 4];
+    for k in (0..p).rev() {
+        let mut s = b[k];
+        for j in (k + 1)..p {
+            s -= m[k + 4 * j] * x[j];
+        }
+        x[k] = s / m[k + 4 * k];
+    }
+    for k in 0..p {
+        b[perm[k]] = x[k];
+    }
+    perturbed
 }

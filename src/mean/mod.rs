@@ -15,14 +15,12 @@
 //!
 //! [`propagate_mean`] runs a [`TimeGrid`] with an observer.
 
-mod lu;
-
 use crate::covariance::{Schedule, TimeGrid, check_system, same_time};
 use crate::discretize::Discretization;
 use crate::error::{Error, Result};
+use crate::linalg::small::Lu;
 use crate::{LinearSystem, SystemMatrices, check};
 use faer::{Col, ColMut, ColRef, Mat};
-use lu::Lu;
 
 /// One step of a mean-response scheme: `m(t) → m(t + h)` in place.
 pub trait MeanSolver<S: LinearSystem + ?Sized> {
@@ -128,7 +126,11 @@ impl Trapezoidal {
                 }
                 self.lhs[(j, j)] += 1.0;
             }
-            self.lu.factor(self.lhs.as_ref(), "I − h/2 A(t + h)")?;
+            self.lu.factor(
+                self.lhs.as_ref(),
+                "I − h/2 A(t + h)",
+                "the step is too large for the system's eigenvalues, or the system is degenerate",
+            )?;
             self.factored_h = if self.time_invariant { Some(h) } else { None };
         }
         for i in 0..n {

@@ -49,6 +49,46 @@ impl SplitMix {
     }
 }
 
+/// Dense reference for `A X + X B = C` (`A` `m×m`, `B` `n×n`): the Kronecker form
+/// `(I ⊗ A + Bᵀ ⊗ I) vec X = vec C` solved by faer's LU (small sizes only).
+pub fn kronecker_sylvester(
+    a: faer::MatRef<'_, f64>,
+    b: faer::MatRef<'_, f64>,
+    c: faer::MatRef<'_, f64>,
+) -> Mat<f64> {
+    use faer::linalg::solvers::Solve;
+    let (m, n) = (a.nrows(), b.nrows());
+    let mut k = Mat::<f64>::zeros(m * n, m * n);
+    for j in 0..n {
+        for i in 0..m {
+            let row = i + m * j;
+            for p in 0..m {
+                k[(row, p + m * j)] += a[(i, p)];
+            }
+            for p in 0..n {
+                k[(row, i + m * p)] += b[(p, j)];
+            }
+        }
+    }
+    let mut rhs = Mat::<f64>::zeros(m * n, 1);
+    for j in 0..n {
+        for i in 0..m {
+            rhs[(i + m * j, 0)] = c[(i, j)];
+        }
+    }
+    let sol = k.partial_piv_lu().solve(&rhs);
+    Mat::from_fn(m, n, |i, j| sol[(i + m * j, 0)])
+}
+
+/// Stationary covariance reference: `A K + K Aᵀ + Q = 0` by the Kronecker form
+/// ([`kronecker_sylvester`] with `B = Aᵀ`, `C = −Q`), symmetrized.
+pub fn lyapunov_kron(a: faer::MatRef<'_, f64>, q: faer::MatRef<'_, f64>) -> Mat<f64> {
+    let n = a.nrows();
+    let minus_q = Mat::from_fn(n, n, |i, j| -q[(i, j)]);
+    let k = kronecker_sylvester(a, a.transpose(), minus_q.as_ref());
+    Mat::from_fn(n, n, |i, j| 0.5 * (k[(i, j)] + k[(j, i)]))
+}
+
 /// Frobenius norm, accumulated without overflow.
 pub fn fro(a: faer::MatRef<'_, f64>) -> f64 {
     let mut s = 0.0f64;
