@@ -19,7 +19,9 @@
 #![allow(clippy::needless_range_loop)] // index loops read best in these dense kernels
 
 use crate::error::{Error, Result};
-use crate::linalg::small::{Acc, Op, by_size, dim, gemm, lu_factor, lu_solve, norm1};
+use crate::linalg::small::{
+    Acc, Op, by_size, dim, gemm, lu_factor, lu_solve, norm1, store_checked,
+};
 use faer::{Mat, MatMut, MatRef};
 
 /// Backward-error bounds `θ_m` for degrees 3, 5, 7, 9, 13 (Higham 2005, Table 2.3).
@@ -187,7 +189,7 @@ impl Expm {
         by_size!(n, N => self.run::<N>(a, out))
     }
 
-    fn run<const N: usize>(&mut self, a: MatRef<'_, f64>, mut out: MatMut<'_, f64>) -> Result<()> {
+    fn run<const N: usize>(&mut self, a: MatRef<'_, f64>, out: MatMut<'_, f64>) -> Result<()> {
         let n = dim::<N>(self.n);
         let nn = n * n;
         let (x, rest) = self.buf.split_at_mut(nn);
@@ -285,21 +287,11 @@ impl Expm {
             cur_in_r = !cur_in_r;
         }
         let res: &[f64] = if cur_in_r { r } else { u };
-        for j in 0..n {
-            for i in 0..n {
-                let val = res[i + j * n];
-                if !val.is_finite() {
-                    return Err(Error::NonFinite {
-                        what: "matrix exponential (overflow: the argument's eigenvalues are too large)",
-                        row: i,
-                        col: j,
-                        value: val,
-                    });
-                }
-                out[(i, j)] = val;
-            }
-        }
-        Ok(())
+        store_checked(
+            "matrix exponential (overflow: the argument's eigenvalues are too large)",
+            res,
+            out,
+        )
     }
 }
 

@@ -3,7 +3,7 @@
 
 use crate::check;
 use crate::error::{Error, Result};
-use crate::linalg::small::{norm2, pythag, simd};
+use crate::linalg::small::{load_checked, norm2, pythag, simd};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::evd::hessenberg::{hessenberg_in_place, hessenberg_in_place_scratch};
 use faer::linalg::householder::{
@@ -130,21 +130,7 @@ impl RealSchur {
     pub(crate) fn load(&mut self, a: MatRef<'_, f64>) -> Result<()> {
         let n = self.n;
         check::shape("matrix to decompose (A)", a, n, n)?;
-        for j in 0..n {
-            for i in 0..n {
-                let v = a[(i, j)];
-                if !v.is_finite() {
-                    return Err(Error::NonFinite {
-                        what: "matrix to decompose (A)",
-                        row: i,
-                        col: j,
-                        value: v,
-                    });
-                }
-                self.t[i + n * j] = v;
-            }
-        }
-        Ok(())
+        load_checked("matrix to decompose (A)", a, 1.0, &mut self.t)
     }
 
     /// Decomposes the matrix already held in `T` (with `Q` if `want_q`).

@@ -213,23 +213,6 @@ fn body<const N: usize>(
     doubling::<N>(x, t, w1, w2, n)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn body_dispatch(
-    a: &[f64],
-    c: f64,
-    r: &[f64],
-    x: &mut [f64],
-    t: &mut [f64],
-    w1: &mut [f64],
-    w2: &mut [f64],
-    n: usize,
-) -> bool {
-    simd::dispatch(
-        #[inline(always)]
-        || by_size!(n, N => body::<N>(a, c, r, x, t, w1, w2, n)),
-    )
-}
-
 impl Stein {
     /// Workspace for `n×n` matrices.
     pub(crate) fn new(n: usize) -> Self {
@@ -263,15 +246,11 @@ impl Stein {
             self.a[j * n..(j + 1) * n].copy_from_slice(&a.col_as_slice(j)[..n]);
             self.r[j * n..(j + 1) * n].copy_from_slice(&r.col_as_slice(j)[..n]);
         }
-        let ok = body_dispatch(
-            &self.a,
-            c,
-            &self.r,
-            &mut self.x,
-            &mut self.t,
-            &mut self.w1,
-            &mut self.w2,
-            n,
+        let (a, r) = (&self.a[..], &self.r[..]);
+        let (xs, t, w1, w2) = (&mut self.x, &mut self.t, &mut self.w1, &mut self.w2);
+        let ok = simd::dispatch(
+            #[inline(always)]
+            || by_size!(n, N => body::<N>(a, c, r, xs, t, w1, w2, n)),
         );
         if ok {
             for j in 0..n {
