@@ -85,7 +85,7 @@ pub enum Error {
         min_eigenvalue: f64,
     },
 
-    /// `A X + X B = C` has no unique solution: eigenvalues `λ` of `A` and `μ` of `B` satisfy
+    /// `A X + X B + C = 0` has no unique solution: eigenvalues `λ` of `A` and `μ` of `B` satisfy
     /// `λ + μ ≈ 0`.
     #[error(
         "{what} is singular or nearly so: eigenvalue {lambda_re}{lambda_im:+}i of the left matrix and {mu_re}{mu_im:+}i of the right matrix sum to (nearly) zero; for a Lyapunov equation A X + X Aᵀ + Q = 0 this means A has an eigenvalue pair symmetric about the imaginary axis (e.g. A is not stable)"

@@ -1,4 +1,5 @@
-//! Direct solve of `A X + X Aᵀ = C` for small `n` on the `n(n+1)/2` symmetric unknowns.
+//! Direct solve of `A X + X Aᵀ = C` (the operator of [`super::Lyapunov`] with the known term on
+//! the right; the caller supplies the sign) for small `n` on the `n(n+1)/2` symmetric unknowns.
 //!
 //! The Lyapunov operator `L(X) = A X + X Aᵀ` maps symmetric matrices to symmetric ones and
 //! skew-symmetric matrices to skew-symmetric ones. Writing `C = S + K` (symmetric plus skew

@@ -15,7 +15,7 @@
 //! `solve_continuous_lyapunov(a, −q)` and `sylvester(a, b, c)` equals
 //! `solve_sylvester(a, b, −c)` (MATLAB's `lyap(A, Q)` uses the same form as this module).
 //!
-//! The files follow the equations: [`continuous`](self) (`Lyapunov`, `lyap`, the direct and
+//! The files follow the equations: `continuous` (`Lyapunov`, `lyap`, the direct and
 //! Bartels–Stewart paths), `sylvester` (`Sylvester`, `sylvester`), `triangular` (the
 //! quasi-triangular inner solves), `direct` (the small-`n` linear system), `stein` (the
 //! θ-method's equation in Stein form); this file holds what they share: the singularity test
