@@ -3,11 +3,10 @@
 //! Ids: `paper_run/crank-nicolson`, `paper_run/exponential`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use faer::{Mat, MatRef};
-use randvib::covariance::{
-    CovarianceSolver, CrankNicolson, Exponential, Schedule, TimeGrid, propagate,
-};
+use faer::Mat;
+use randvib::covariance::{CovarianceSolver, CrankNicolson, Exponential, propagate};
 use randvib::excitation::{IrregularityLevel, MovingInput};
+use randvib::time::{Schedule, TimeGrid};
 use randvib::vehicles::{PaperModel, paper_case};
 use std::time::Duration;
 
@@ -20,7 +19,7 @@ fn run(system: &PaperModel, solver: &mut dyn CovarianceSolver<PaperModel>) -> f6
         &grid,
         k.as_mut(),
         &Schedule::End,
-        &mut |_: usize, _: f64, _: MatRef<'_, f64>| {},
+        |_, _, _| {},
     )
     .unwrap();
     k[(0, 0)]

@@ -208,3 +208,19 @@ pub(crate) fn output_columns<O: crate::OutputMap + ?Sized>(
         _ => Ok(()),
     }
 }
+
+/// The system passed to a step must have the dimensions the stepper was built for.
+pub(crate) fn system_dims<S: crate::LinearSystem + ?Sized>(
+    system: &S,
+    n: usize,
+    m: usize,
+) -> Result<()> {
+    if system.state_dim() != n || system.noise_dim() != m {
+        return Err(crate::Error::DimensionMismatch {
+            what: "system (state_dim, noise_dim) passed to the step",
+            expected: (n, m),
+            found: (system.state_dim(), system.noise_dim()),
+        });
+    }
+    Ok(())
+}

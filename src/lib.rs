@@ -17,7 +17,7 @@
 //!    shaping filter ([`excitation`]) through [`system::series`].
 //! 2. Propagate its covariance with a [`covariance::CovarianceSolver`] — Crank–Nicolson
 //!    (one Lyapunov–Sylvester solve per step) or the exact exponential step — and its mean
-//!    with [`mean`].
+//!    with [`mean`], over the time spine of [`time`] (grid, schedule, observer closures).
 //! 3. Read output standard deviations `sqrt(c K cᵀ)` through an [`OutputMap`], or check
 //!    everything with [`monte_carlo`].
 //!
@@ -37,6 +37,7 @@ pub mod lyapunov;
 pub mod mean;
 pub mod monte_carlo;
 pub mod system;
+pub mod time;
 pub mod vehicles;
 
 pub use error::{Error, Result};

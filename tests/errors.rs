@@ -255,7 +255,7 @@ fn initial_covariance_and_schedule() {
             &mut cn,
             &grid,
             k.as_mut(),
-            &Schedule::Every(0),
+            &Schedule::EverySteps(0),
             &mut noop
         ),
         Err(Error::NonPositive { .. })
@@ -297,7 +297,7 @@ fn schedule_calls_observer_at_the_chosen_points() {
         &mut ex,
         &grid,
         k.as_mut(),
-        &Schedule::Every(4),
+        &Schedule::EverySteps(4),
         &mut |i: usize, t: f64, _k: faer::MatRef<'_, f64>| seen.push((i, t)),
     )
     .unwrap();

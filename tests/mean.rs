@@ -77,7 +77,7 @@ fn max_error<S: LinearSystem>(
         solver,
         &grid,
         m.as_mut(),
-        &Schedule::Every(1),
+        &Schedule::EverySteps(1),
         |_, t, m| {
             worst = worst.max((m[0] - exact(t)).abs());
         },

@@ -1,6 +1,6 @@
 //! The exact exponential (Van Loan) covariance step.
 
-use super::{CovarianceSolver, check_step_args, check_system, kernels};
+use super::{CovarianceSolver, Stepper, check_step_args, check_system, kernels};
 use crate::discretize::Discretization;
 use crate::error::{Error, Result};
 use crate::{LinearSystem, SystemMatrices};
@@ -83,7 +83,9 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for Exponential {
         }
         Ok(())
     }
+}
 
+impl Stepper for Exponential {
     fn name(&self) -> &'static str {
         "exponential"
     }

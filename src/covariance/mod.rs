@@ -7,7 +7,8 @@
 //!
 //! A [`CovarianceSolver`] advances `K` by one step in place; users call
 //! [`CovarianceSolver::step`] in their own loops, or let [`propagate`] run a [`TimeGrid`] and
-//! hand `K` to an [`Observer`] (closures accepted) on a [`Schedule`]. [`StdRecorder`] turns
+//! hand `K` to an observer closure `(index, t, K)` on a [`Schedule`] (the time spine,
+//! [`crate::time`], shared with the mean and Monte Carlo). [`StdRecorder`] turns
 //! `K` into output standard deviations `sqrt(c K cᵀ)` for the rows `c` of an
 //! [`OutputMap`](crate::OutputMap).
 //!
@@ -31,7 +32,8 @@ pub(crate) mod kernels;
 mod stationary;
 mod theta;
 
-pub use driver::{Observer, Schedule, StdHistory, StdRecorder, TimeGrid, output_std, propagate};
+pub use crate::time::{Schedule, Stepper, TimeGrid};
+pub use driver::{StdHistory, StdRecorder, output_std, propagate};
 pub use exponential::Exponential;
 pub use stationary::stationary_covariance;
 pub use theta::{CrankNicolson, ThetaMethod};
@@ -42,10 +44,12 @@ use faer::MatMut;
 
 /// One step of a covariance propagation scheme: `K(t) → K(t + h)` in place.
 ///
-/// Implement it for your own scheme and the driver, observers and benches work with it
-/// unchanged. The trait is generic over the system type so it stays object-safe:
-/// `Box<dyn CovarianceSolver<MySystem>>` selects a scheme at run time.
-pub trait CovarianceSolver<S: LinearSystem + ?Sized> {
+/// Implement it (and [`Stepper`] for the name and order) for your own scheme and the driver,
+/// observers and benches work with it unchanged. The trait is generic over the system type so
+/// it stays object-safe: `Box<dyn CovarianceSolver<MySystem>>` selects a scheme at run time.
+/// The name and order live in the non-generic supertrait [`Stepper`], so they need no type
+/// annotations on a concrete stepper.
+pub trait CovarianceSolver<S: LinearSystem + ?Sized>: Stepper {
     /// Advances the covariance `k` (`n × n`, symmetric) from time `t` to `t + h`.
     ///
     /// Implementations allocate nothing after construction.
@@ -56,25 +60,11 @@ pub trait CovarianceSolver<S: LinearSystem + ?Sized> {
     /// not match the stepper's dimension, [`Error::NonFinite`](crate::Error::NonFinite) if the
     /// system or the result is not finite, and the errors of the underlying algebraic solver.
     fn step(&mut self, system: &S, t: f64, h: f64, k: MatMut<'_, f64>) -> Result<()>;
-
-    /// A short human-readable name of the scheme (for logs and bench ids).
-    fn name(&self) -> &'static str;
-
-    /// The scheme's order of accuracy for time-varying systems.
-    fn order(&self) -> u32;
 }
 
 impl<S: LinearSystem + ?Sized, C: CovarianceSolver<S> + ?Sized> CovarianceSolver<S> for Box<C> {
     fn step(&mut self, system: &S, t: f64, h: f64, k: MatMut<'_, f64>) -> Result<()> {
         (**self).step(system, t, h, k)
-    }
-
-    fn name(&self) -> &'static str {
-        (**self).name()
-    }
-
-    fn order(&self) -> u32 {
-        (**self).order()
     }
 }
 
@@ -100,21 +90,5 @@ pub(crate) fn check_step_args(
     Ok(())
 }
 
-/// The system passed to a step must have the dimensions the stepper was built for.
-pub(crate) fn check_system<S: LinearSystem + ?Sized>(system: &S, n: usize, m: usize) -> Result<()> {
-    if system.state_dim() != n || system.noise_dim() != m {
-        return Err(crate::Error::DimensionMismatch {
-            what: "system (state_dim, noise_dim) passed to the step",
-            expected: (n, m),
-            found: (system.state_dim(), system.noise_dim()),
-        });
-    }
-    Ok(())
-}
-
-/// Tolerance for recognising the end time of the previous step as this step's start.
-#[doc(hidden)]
-pub(crate) fn same_time(a: f64, b: f64, h: f64) -> bool {
-    (a - b).abs()
-        <= 1e-9 * h.abs().max(f64::MIN_POSITIVE) + 4.0 * f64::EPSILON * a.abs().max(b.abs())
-}
+pub(crate) use crate::check::system_dims as check_system;
+pub(crate) use crate::time::same_time;

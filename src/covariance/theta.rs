@@ -1,6 +1,6 @@
 //! The θ-method (Crank–Nicolson at θ = 1/2) for the differential Lyapunov equation.
 
-use super::{CovarianceSolver, check_step_args, check_system, kernels, same_time};
+use super::{CovarianceSolver, Stepper, check_step_args, check_system, kernels, same_time};
 use crate::error::{Error, Result};
 use crate::lyapunov::Lyapunov;
 use crate::lyapunov::stein::Stein;
@@ -218,7 +218,9 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for ThetaMethod {
     fn step(&mut self, system: &S, t: f64, h: f64, k: MatMut<'_, f64>) -> Result<()> {
         self.advance(system, t, h, k)
     }
+}
 
+impl Stepper for ThetaMethod {
     fn name(&self) -> &'static str {
         if self.theta == 0.5 {
             "crank-nicolson"
@@ -273,7 +275,9 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for CrankNicolson {
     fn step(&mut self, system: &S, t: f64, h: f64, k: MatMut<'_, f64>) -> Result<()> {
         self.0.advance(system, t, h, k)
     }
+}
 
+impl Stepper for CrankNicolson {
     fn name(&self) -> &'static str {
         "crank-nicolson"
     }

@@ -13,19 +13,26 @@
 //!   `A` frozen at the midpoint; exact for a time-invariant system under constant forcing,
 //!   second order in general.
 //!
-//! [`propagate_mean`] runs a [`TimeGrid`] with an observer.
+//! [`propagate_mean`] runs a [`TimeGrid`] with an observer, on the same time spine
+//! ([`crate::time`]) as the covariance and Monte Carlo runs.
 
 mod lu;
 
-use crate::covariance::{Schedule, TimeGrid, check_system, same_time};
+pub use crate::time::{Schedule, Stepper, TimeGrid};
+
+use crate::check::system_dims as check_system;
 use crate::discretize::Discretization;
 use crate::error::{Error, Result};
+use crate::time::{self, same_time};
 use crate::{LinearSystem, SystemMatrices, check};
 use faer::{Col, ColMut, ColRef, Mat};
 use lu::Lu;
 
 /// One step of a mean-response scheme: `m(t) → m(t + h)` in place.
-pub trait MeanSolver<S: LinearSystem + ?Sized> {
+///
+/// Its name and order come from the non-generic supertrait [`Stepper`] (no type annotations
+/// needed on a concrete stepper); `Box<dyn MeanSolver<S>>` selects a scheme at run time.
+pub trait MeanSolver<S: LinearSystem + ?Sized>: Stepper {
     /// Advances the mean `m` (length `n`) from `t` to `t + h`. Allocates nothing.
     ///
     /// # Errors
@@ -33,9 +40,12 @@ pub trait MeanSolver<S: LinearSystem + ?Sized> {
     /// `m`, [`Error::NonFinite`] for non-finite input or output, [`Error::Singular`] if the
     /// implicit system is singular.
     fn step(&mut self, system: &S, t: f64, h: f64, m: ColMut<'_, f64>) -> Result<()>;
+}
 
-    /// A short name of the scheme.
-    fn name(&self) -> &'static str;
+impl<S: LinearSystem + ?Sized, M: MeanSolver<S> + ?Sized> MeanSolver<S> for Box<M> {
+    fn step(&mut self, system: &S, t: f64, h: f64, m: ColMut<'_, f64>) -> Result<()> {
+        (**self).step(system, t, h, m)
+    }
 }
 
 fn check_args(n: usize, t: f64, h: f64, m: ColRef<'_, f64>) -> Result<()> {
@@ -90,9 +100,15 @@ impl<S: LinearSystem + ?Sized> MeanSolver<S> for Trapezoidal {
         }
         result
     }
+}
 
+impl Stepper for Trapezoidal {
     fn name(&self) -> &'static str {
         "trapezoidal"
+    }
+
+    fn order(&self) -> u32 {
+        2
     }
 }
 
@@ -216,14 +232,38 @@ impl<S: LinearSystem + ?Sized> MeanSolver<S> for ExponentialMean {
         m.copy_from(&self.next);
         Ok(())
     }
+}
 
+impl Stepper for ExponentialMean {
     fn name(&self) -> &'static str {
         "exponential"
+    }
+
+    fn order(&self) -> u32 {
+        2
     }
 }
 
 /// Runs `solver` over `grid` from the initial mean in `m`, calling `observer(index, t, m)` at
-/// the points `schedule` selects. On return `m` holds the mean at the end of the grid.
+/// the times `schedule` selects (the observer shape of [`crate::time`]: times between grid
+/// points are landed on exactly, `t` is the time as requested). On return `m` holds the mean
+/// at the end of the grid. Any closure is an observer, without type annotations:
+///
+/// ```
+/// use faer::{mat, Col};
+/// use randvib::mean::{propagate_mean, ExponentialMean, Schedule, TimeGrid};
+/// use randvib::StateSpace;
+/// // m' = -m from m(0) = 1.
+/// let sys = StateSpace::new(mat![[-1.0]], mat![[1.0]], mat![[1.0]])?;
+/// let grid = TimeGrid::spanning(0.0, 2.0, 0.1)?;
+/// let mut m = Col::from_fn(1, |_| 1.0);
+/// let mut seen = Vec::new();
+/// propagate_mean(&sys, &mut ExponentialMean::new(&sys)?, &grid, m.as_mut(),
+///                &Schedule::Times(vec![0.55, 2.0]), |_, t, m| seen.push((t, m[0])))?;
+/// assert_eq!(seen[0].0, 0.55);
+/// assert!((seen[0].1 - (-0.55f64).exp()).abs() < 1e-12);
+/// # Ok::<(), randvib::Error>(())
+/// ```
 ///
 /// # Errors
 /// [`Error::DimensionMismatch`] / [`Error::NonFinite`] for a bad initial mean, schedule
@@ -244,18 +284,12 @@ where
     let mut m = m;
     check::len("initial mean m(0)", m.as_ref(), system.state_dim())?;
     check::finite_col("initial mean m(0)", m.as_ref())?;
-    let indices = schedule.indices(grid)?;
-    let mut next = indices.iter().copied().peekable();
-    if next.peek() == Some(&0) {
-        observer(0, grid.time(0), m.as_ref());
-        next.next();
-    }
-    for i in 0..grid.steps() {
-        solver.step(system, grid.time(i), grid.h(), m.as_mut())?;
-        if next.peek() == Some(&(i + 1)) {
-            observer(i + 1, grid.time(i + 1), m.as_ref());
-            next.next();
-        }
-    }
-    Ok(())
+    let times = schedule.times(grid)?;
+    time::propagate(
+        grid,
+        &times,
+        &mut m,
+        |m, t, h| solver.step(system, t, h, m.as_mut()),
+        |i, t, m| observer(i, t, m.as_ref()),
+    )
 }
