@@ -452,7 +452,7 @@ fn observer_and_progress_are_called() {
             &sys,
             &c,
             0..100,
-            &mut |s: &Snapshot| seen.push(s.time()),
+            &mut |_, _, s: &Snapshot| seen.push(s.time()),
             &mut |p| prog.push(p),
         )
         .unwrap();

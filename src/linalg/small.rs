@@ -8,6 +8,8 @@
 
 use faer::{Accum, MatMut, MatRef, Par};
 
+pub(crate) mod cholesky;
+
 /// Largest dimension for which [`matmul`] uses its own loops instead of faer's kernel.
 pub(crate) const SMALL_MATMUL_MAX: usize = 16;
 

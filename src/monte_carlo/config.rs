@@ -1,0 +1,234 @@
+//! Configuration of a Monte Carlo run: the [`MonteCarlo`] builder.
+
+use super::engine;
+use super::stats::{Ensemble, Snapshot};
+use super::{LANES, Progress, Scheme};
+use crate::check;
+use crate::error::{Error, Result};
+use crate::system::{LinearSystem, OutputMap};
+use crate::time::TimeGrid;
+use faer::{Col, Mat};
+use std::ops::Range;
+
+/// Configuration of a Monte Carlo run. Build with [`MonteCarlo::new`] and the `with_*`
+/// methods, then [`run`](Self::run) it on a system and an output map.
+///
+/// ```
+/// use faer::mat;
+/// use randvib::monte_carlo::MonteCarlo;
+/// use randvib::StateSpace;
+/// // Ornstein–Uhlenbeck y' = -y + w, E[w w] = 2 δ: stationary variance 1.
+/// let sys = StateSpace::new(mat![[-1.0]], mat![[1.0]], mat![[2.0]])?;
+/// let mc = MonteCarlo::new(0.0, 5.0, 0.01, 2000)?
+///     .with_seed(42)
+///     .with_observation_times(&[1.0, 5.0])?;
+/// let ens = mc.run(&sys, &mat![[1.0]])?;
+/// let s = ens.snapshots()[1].std_dev(0);
+/// assert!((s - 1.0).abs() < 0.1);
+/// # Ok::<(), randvib::Error>(())
+/// ```
+#[derive(Clone, Debug)]
+pub struct MonteCarlo {
+    pub(super) grid: TimeGrid,
+    pub(super) paths: usize,
+    pub(super) seed: u64,
+    pub(super) scheme: Scheme,
+    pub(super) times: Vec<f64>,
+    pub(super) mean0: Option<Col<f64>>,
+    pub(super) cov0: Option<Mat<f64>>,
+    pub(super) in_flight: usize,
+}
+
+impl MonteCarlo {
+    /// `paths` sample paths from `t0` to `t_end` with step `step` (the grid of
+    /// [`TimeGrid::ending_at`]: whole steps, the last one ending exactly at `t_end`); observed
+    /// at `t_end` unless [`with_observation_times`](Self::with_observation_times) says
+    /// otherwise; start at `y(t0) = 0`; seed 0; exact scheme.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] for a non-finite `t0`; [`Error::NonPositive`] if `step`,
+    /// `t_end − t0` or `paths` is not positive; [`Error::OutOfRange`] for more than 10¹³
+    /// steps.
+    pub fn new(t0: f64, t_end: f64, step: f64, paths: usize) -> Result<Self> {
+        check::finite("start time t0", t0)?;
+        check::positive("run duration t_end - t0", t_end - t0)?;
+        check::positive("time step h", step)?;
+        if paths == 0 {
+            return Err(Error::NonPositive {
+                what: "number of paths",
+                value: 0.0,
+            });
+        }
+        Ok(Self {
+            grid: TimeGrid::ending_at(t0, t_end, step)?,
+            paths,
+            seed: 0,
+            scheme: Scheme::Exact,
+            times: vec![t_end],
+            mean0: None,
+            cov0: None,
+            in_flight: 16_384,
+        })
+    }
+
+    /// Sets the seed of all random streams.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// Selects the stepping scheme.
+    pub fn with_scheme(mut self, scheme: Scheme) -> Self {
+        self.scheme = scheme;
+        self
+    }
+
+    /// Sets the observation times (any order; statistics come out sorted by time, one
+    /// snapshot per time given). Times off the grid `t0 + k h` are landed on exactly: they
+    /// split the step they fall in (see [`crate::time`]).
+    ///
+    /// # Errors
+    /// [`Error::NonPositive`] for an empty list; [`Error::OutOfRange`] for a time outside
+    /// `[t0, t_end]` (or NaN).
+    pub fn with_observation_times(mut self, times: &[f64]) -> Result<Self> {
+        if times.is_empty() {
+            return Err(Error::NonPositive {
+                what: "number of observation times",
+                value: 0.0,
+            });
+        }
+        for &t in times {
+            self.grid.check_observation(t)?;
+        }
+        let mut v = times.to_vec();
+        v.sort_by(f64::total_cmp);
+        self.times = v;
+        Ok(self)
+    }
+
+    /// Starts every path from the mean `m0` (default zero).
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] for a non-finite entry. Its length is checked against the
+    /// system when the run starts.
+    pub fn with_initial_mean(mut self, m0: Col<f64>) -> Result<Self> {
+        check::finite_col("initial mean", m0.as_ref())?;
+        self.mean0 = Some(m0);
+        Ok(self)
+    }
+
+    /// Draws each path's initial state from `N(m0, K0)` (default: deterministic).
+    ///
+    /// # Errors
+    /// [`Error::NotSymmetric`], [`Error::NotPositiveSemidefinite`], [`Error::NonFinite`] for an
+    /// invalid covariance.
+    pub fn with_initial_covariance(mut self, k0: Mat<f64>) -> Result<Self> {
+        check::psd("initial covariance", k0.as_ref())?;
+        self.cov0 = Some(k0);
+        Ok(self)
+    }
+
+    /// Sets how many paths advance together (memory `≈ 8 · 2n` bytes per path; default
+    /// 16 384). Results do not depend on it beyond round-off of the merge order.
+    ///
+    /// # Errors
+    /// [`Error::NonPositive`] for zero.
+    pub fn with_paths_in_flight(mut self, paths: usize) -> Result<Self> {
+        if paths == 0 {
+            return Err(Error::NonPositive {
+                what: "paths in flight",
+                value: 0.0,
+            });
+        }
+        // Clamped so the rounding up to whole batches cannot overflow.
+        self.in_flight = paths.min(1 << 40).div_ceil(LANES) * LANES;
+        Ok(self)
+    }
+
+    /// The number of paths of a full run.
+    pub fn paths(&self) -> usize {
+        self.paths
+    }
+
+    /// The sorted observation times.
+    pub fn observation_times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// The time grid of the run.
+    pub fn grid(&self) -> &TimeGrid {
+        &self.grid
+    }
+
+    /// Runs all paths and returns their statistics at the observation times.
+    ///
+    /// # Errors
+    /// See [`run_with`](Self::run_with).
+    pub fn run<S, O>(&self, system: &S, outputs: &O) -> Result<Ensemble>
+    where
+        S: LinearSystem + Sync + ?Sized,
+        O: OutputMap + Sync + ?Sized,
+    {
+        self.run_with(
+            system,
+            outputs,
+            0..self.paths,
+            &mut |_, _, _| {},
+            &mut |_| {},
+        )
+    }
+
+    /// Runs the paths with indices in `paths` (a shard of a larger ensemble; shards merge with
+    /// [`Ensemble::merge`] into the run of their union, path for path identical).
+    ///
+    /// # Errors
+    /// See [`run_with`](Self::run_with).
+    pub fn run_paths<S, O>(&self, system: &S, outputs: &O, paths: Range<usize>) -> Result<Ensemble>
+    where
+        S: LinearSystem + Sync + ?Sized,
+        O: OutputMap + Sync + ?Sized,
+    {
+        self.run_with(system, outputs, paths, &mut |_, _, _| {}, &mut |_| {})
+    }
+
+    /// Runs the paths with indices in `paths`, reports progress after every time chunk, and
+    /// hands each observation time's statistics to `observer(index, t, snapshot)` (the
+    /// observer shape of [`crate::time`]: `index` is the nearest grid index) as soon as they
+    /// are final, in time order — during the run when all paths are in flight at once,
+    /// otherwise during the last round of paths. Plain closures work:
+    ///
+    /// ```
+    /// use faer::mat;
+    /// use randvib::monte_carlo::MonteCarlo;
+    /// use randvib::StateSpace;
+    /// let sys = StateSpace::new(mat![[-1.0]], mat![[1.0]], mat![[2.0]])?;
+    /// let mc = MonteCarlo::new(0.0, 2.0, 0.01, 64)?.with_observation_times(&[0.5, 2.0])?;
+    /// let mut seen = Vec::new();
+    /// mc.run_with(&sys, &mat![[1.0]], 0..64, &mut |i, t, s| seen.push((i, t, s.std_dev(0))),
+    ///             &mut |_| {})?;
+    /// assert_eq!((seen[0].0, seen[0].1), (50, 0.5));
+    /// # Ok::<(), randvib::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::NonPositive`] for an empty path range; [`Error::DimensionMismatch`] if the
+    /// initial mean or covariance does not match the state dimension; [`Error::NonFinite`]
+    /// if `W`, `A(t)`, `B(t)`, `f(t)` or `C(t)` has a non-finite entry or a path's state
+    /// becomes non-finite (a diverging system); [`Error::NotPositiveSemidefinite`] for an
+    /// invalid `W`; discretization errors from
+    /// [`Discretization::compute`](crate::discretize::Discretization::compute).
+    pub fn run_with<S, O>(
+        &self,
+        system: &S,
+        outputs: &O,
+        paths: Range<usize>,
+        observer: &mut dyn FnMut(usize, f64, &Snapshot),
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<Ensemble>
+    where
+        S: LinearSystem + Sync + ?Sized,
+        O: OutputMap + Sync + ?Sized,
+    {
+        engine::run(self, system, outputs, paths, observer, progress)
+    }
+}

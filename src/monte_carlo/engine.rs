@@ -1,0 +1,204 @@
+//! The engine: rounds of paths in flight, time chunks, rayon, merging.
+//!
+//! A run walks the step sequence of the time spine ([`crate::time`]) in chunks of up to
+//! [`CHUNK`] steps. For each chunk the steps' transitions are computed once (in parallel over
+//! steps, one [`PathScheme`] workspace per thread) and shared by every batch; then the batches
+//! advance through the chunk in parallel. At observation times each batch reduces its outputs
+//! to partial [`Moments`](super::Moments), merged in batch order, so results depend only on
+//! the seed and the path range.
+
+use super::batch::Batch;
+use super::config::MonteCarlo;
+use super::rng::Ziggurat;
+use super::scheme::{PathScheme, RANK_RTOL, StepEntry};
+use super::stats::{Ensemble, Snapshot};
+use super::{LANES, Progress};
+use crate::check;
+use crate::error::{Error, Result};
+use crate::linalg::small::cholesky::PivotedCholesky;
+use crate::system::{LinearSystem, OutputMap, SystemMatrices};
+use crate::time::{self, Chunking, Steps};
+use faer::{Col, Mat};
+use rayon::prelude::*;
+use std::ops::Range;
+
+/// Steps per time chunk.
+const CHUNK: usize = 128;
+/// Observation times per time chunk at most (a chunk ends early when it has this many).
+const MAX_OBS_PER_CHUNK: usize = 32;
+
+pub(super) fn run<S, O>(
+    mc: &MonteCarlo,
+    system: &S,
+    outputs: &O,
+    paths: Range<usize>,
+    observer: &mut dyn FnMut(usize, f64, &Snapshot),
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Ensemble>
+where
+    S: LinearSystem + Sync + ?Sized,
+    O: OutputMap + Sync + ?Sized,
+{
+    if paths.is_empty() {
+        return Err(Error::NonPositive {
+            what: "number of paths",
+            value: 0.0,
+        });
+    }
+    let n = system.state_dim();
+    let p = outputs.output_dim();
+    check::output_columns("output map C", outputs, n)?;
+    // Validates W once (symmetric positive semidefinite, finite).
+    SystemMatrices::for_system(system)?;
+    let mean0 = match &mc.mean0 {
+        Some(m0) => {
+            check::len("initial mean", m0.as_ref(), n)?;
+            m0.clone()
+        }
+        None => Col::zeros(n),
+    };
+    let mut l0 = vec![0.0; n * n];
+    let mut rank0 = 0;
+    if let Some(k0) = &mc.cov0 {
+        check::shape("initial covariance", k0.as_ref(), n, n)?;
+        let mut kv = vec![0.0; n * n];
+        for j in 0..n {
+            for i in 0..n {
+                kv[i + j * n] = k0[(i, j)];
+            }
+        }
+        rank0 = PivotedCholesky::new(n).factor(n, &kv, RANK_RTOL, &mut l0);
+    }
+
+    let grid = &mc.grid;
+    let times = &mc.times[..];
+    let nt = rayon::current_num_threads().max(1);
+    let mut works: Vec<Box<dyn PathScheme<S> + Send>> = (0..nt)
+        .map(|_| mc.scheme.stepper(system))
+        .collect::<Result<_>>()?;
+    let mut entries: Vec<StepEntry> = (0..CHUNK).map(|_| StepEntry::new(n)).collect();
+    let obs_cap = MAX_OBS_PER_CHUNK.max(Steps::new(grid, times).max_same());
+    let mut cmats: Vec<Mat<f64>> = (0..obs_cap).map(|_| Mat::zeros(p, n)).collect();
+    let limits = Chunking {
+        steps: CHUNK,
+        observations: MAX_OBS_PER_CHUNK,
+    };
+    let mut buffer = Vec::with_capacity(CHUNK);
+    let zig = Ziggurat::get();
+    let mut ens = Ensemble::new(times, p);
+    let total = paths.len();
+    let (t0, span) = (grid.t0(), grid.t_end() - grid.t0());
+
+    let mut round_start = paths.start;
+    while round_start < paths.end {
+        let round_end = paths.end.min(round_start.saturating_add(mc.in_flight));
+        let last_round = round_end == paths.end;
+        let mut batches: Vec<Batch> = (round_start..round_end)
+            .step_by(LANES)
+            .map(|first| Batch::new(n, p, obs_cap, first, (round_end - first).min(LANES)))
+            .collect();
+        batches.par_iter_mut().for_each(|b| {
+            b.initialize(mc.seed, &mean0, &l0, rank0, zig);
+        });
+        // Hands the snapshots of `obs` to the observer once they are final.
+        let mut publish = |ens: &Ensemble, obs: Range<usize>| {
+            if last_round {
+                for oi in obs {
+                    let t = times[oi];
+                    observer(grid.nearest_index(t), t, &ens.snapshots()[oi]);
+                }
+            }
+        };
+        time::for_each_chunk(grid, times, limits, &mut buffer, |steps, obs, reached| {
+            for (slot, oi) in obs.clone().enumerate() {
+                eval_outputs(outputs, times[oi], &mut cmats[slot])?;
+            }
+            if steps.is_empty() {
+                // Observations at the start time.
+                let cm = &cmats[..obs.len()];
+                batches.par_iter_mut().for_each(|b| {
+                    for (slot, c) in cm.iter().enumerate() {
+                        b.observe(n, p, slot, c.as_ref());
+                    }
+                });
+                merge_partials(&mut ens, &batches, obs.clone(), p);
+                publish(&ens, obs);
+                return Ok(());
+            }
+            let count = steps.len();
+            for (e, s) in entries.iter_mut().zip(steps) {
+                e.t = s.t;
+                e.h = s.h;
+                e.obs = (s.obs.start - obs.start)..(s.obs.end - obs.start);
+            }
+            // Discretize the chunk's steps in parallel, one workspace per thread.
+            let per = count.div_ceil(nt);
+            let results: Vec<Result<()>> = entries[..count]
+                .par_chunks_mut(per)
+                .zip(works.par_iter_mut())
+                .map(|(es, wk)| {
+                    for e in es {
+                        let (t, h) = (e.t, e.h);
+                        wk.step(system, t, h, e)?;
+                    }
+                    Ok(())
+                })
+                .collect();
+            for r in results {
+                r?;
+            }
+            // Advance every batch through the chunk.
+            let es = &entries[..count];
+            let cm = &cmats[..obs.len()];
+            batches
+                .par_iter_mut()
+                .for_each(|b| b.advance(n, p, es, cm, zig));
+            for b in &batches {
+                if let Some((row, lane, value)) = b.bad {
+                    return Err(Error::NonFinite {
+                        what: "Monte Carlo path state (the system diverges or its matrices produce NaN; row = state index, col = path index)",
+                        row,
+                        col: b.first + lane,
+                        value,
+                    });
+                }
+            }
+            merge_partials(&mut ens, &batches, obs.clone(), p);
+            publish(&ens, obs);
+            let done_t = (reached - t0) / span;
+            let done =
+                (round_start - paths.start) as f64 + (round_end - round_start) as f64 * done_t;
+            progress(Progress {
+                paths_done: round_start - paths.start,
+                paths_total: total,
+                fraction: (done / total as f64).min(1.0),
+            });
+            Ok(())
+        })?;
+        ens.add_paths((round_end - round_start) as u64);
+        round_start = round_end;
+        progress(Progress {
+            paths_done: round_start - paths.start,
+            paths_total: total,
+            fraction: (round_start - paths.start) as f64 / total as f64,
+        });
+    }
+    Ok(ens)
+}
+
+fn eval_outputs<O: OutputMap + ?Sized>(outputs: &O, t: f64, c: &mut Mat<f64>) -> Result<()> {
+    outputs.output_into(t, c.as_mut());
+    check::finite_mat("output map C(t)", c.as_ref())
+}
+
+fn merge_partials(ens: &mut Ensemble, batches: &[Batch], obs: Range<usize>, p: usize) {
+    let snaps = ens.snapshots_mut();
+    for (slot, oi) in obs.enumerate() {
+        let outs = snaps[oi].outputs_mut();
+        for b in batches {
+            for (o, acc) in outs.iter_mut().enumerate().take(p) {
+                acc.merge(&b.partial[slot * p + o]);
+            }
+        }
+    }
+}
