@@ -32,8 +32,8 @@ use faer::{Mat, MatMut, MatRef};
 /// The initial covariance is validated once (finite, symmetric, positive semidefinite).
 ///
 /// # Errors
-/// [`Error::NotSymmetric`] / [`Error::NotPositiveSemidefinite`] / [`Error::NonFinite`] /
-/// [`Error::DimensionMismatch`] for a bad `K(0)`, schedule errors, and the stepper's errors
+/// [`Error::NotSymmetric`](crate::Error::NotSymmetric) / [`Error::NotPositiveSemidefinite`](crate::Error::NotPositiveSemidefinite) / [`Error::NonFinite`](crate::Error::NonFinite) /
+/// [`Error::DimensionMismatch`](crate::Error::DimensionMismatch) for a bad `K(0)`, schedule errors, and the stepper's errors
 /// (the step at which it failed is lost, `k` keeps the last good covariance).
 pub fn propagate<S, C, O>(
     system: &S,
@@ -107,7 +107,7 @@ impl<'a, M: OutputMap + ?Sized> StdRecorder<'a, M> {
     /// A recorder for `outputs` acting on states of dimension `n`.
     ///
     /// # Errors
-    /// [`Error::DimensionMismatch`] if `outputs` knows its column count and it is not `n`.
+    /// [`Error::DimensionMismatch`](crate::Error::DimensionMismatch) if `outputs` knows its column count and it is not `n`.
     pub fn new(outputs: &'a M, n: usize) -> Result<Self> {
         check::output_columns("output map C", outputs, n)?;
         Ok(Self {
@@ -159,7 +159,7 @@ impl<M: OutputMap + ?Sized> StdRecorder<'_, M> {
 /// `outputs` at the points `schedule` selects.
 ///
 /// # Errors
-/// As [`propagate`], and [`Error::DimensionMismatch`] if `k0` does not match the system.
+/// As [`propagate`], and [`Error::DimensionMismatch`](crate::Error::DimensionMismatch) if `k0` does not match the system.
 pub fn output_std<S, C, M>(
     system: &S,
     solver: &mut C,

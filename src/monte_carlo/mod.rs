@@ -1,6 +1,6 @@
 //! Monte Carlo sample paths and streaming statistics.
 //!
-//! Sample paths of any [`LinearSystem`] `y' = A(t) y + B(t) w(t) + f(t)`,
+//! Sample paths of any [`LinearSystem`](crate::LinearSystem) `y' = A(t) y + B(t) w(t) + f(t)`,
 //! `E[w(t) w(s)ᵀ] = W δ(t − s)`, advance on a time grid of step `h` by one of two
 //! [`Scheme`]s:
 //!
