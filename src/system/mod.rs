@@ -16,6 +16,7 @@
 //! Ready implementations: [`StateSpace`] (time-invariant matrices) and [`FnSystem`] (closures).
 
 mod closure;
+mod dims;
 mod driven;
 mod linear;
 mod matrices;
@@ -24,6 +25,7 @@ pub mod series;
 mod state_space;
 
 pub use closure::FnSystem;
+pub(crate) use dims::{output_columns, system_dims};
 pub use driven::{DrivenSystem, Location, Output};
 pub use linear::{Filter, LinearSystem, OutputMap};
 pub use matrices::SystemMatrices;

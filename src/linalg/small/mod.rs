@@ -30,6 +30,7 @@
 //! `excitation`, the tests' reference solutions). The Monte Carlo batch kernel keeps its own
 //! AVX-512/AVX2 twins in `monte_carlo` and documents its own policy.
 
+pub(crate) mod cholesky;
 pub(crate) mod lu;
 pub(crate) mod product;
 pub(crate) mod simd;
