@@ -191,4 +191,52 @@ pub enum Error {
         /// What is wrong and how to fix it.
         problem: &'static str,
     },
+    /// The time derivative of an output does not exist as a process with finite variance: the
+    /// output row `c` sees the white noise directly (`c B ≠ 0`, or `c A B ≠ 0` for the second
+    /// derivative).
+    #[error(
+        "{what}: derivative of order {order} is not defined because the output row sees the white noise directly (|row · B| = {feedthrough:e} relative to the row and B); append a low-pass filter state to the model (or choose an output one integration further from the noise) so the derivative exists"
+    )]
+    NoDerivative {
+        /// Which output or quantity.
+        what: &'static str,
+        /// Order of the derivative that does not exist (1 or 2).
+        order: usize,
+        /// Relative size of the offending feedthrough `|row · B|`.
+        feedthrough: f64,
+    },
+
+    /// A spectral moment that a method needs is infinite (the output's spectrum decays too
+    /// slowly: relative degree to the noise too low).
+    #[error(
+        "{what} needs the spectral moment λ{order}, which is infinite for this output (its spectrum decays too slowly: the output is fewer than {needed} integrations from the white noise); filter the output or use a method that needs only lower moments"
+    )]
+    InfiniteSpectralMoment {
+        /// Which method or quantity.
+        what: &'static str,
+        /// Order of the infinite moment.
+        order: usize,
+        /// Integrations from the noise the moment requires.
+        needed: usize,
+    },
+
+    /// An eigenvector basis too ill-conditioned for a closed form built on it.
+    #[error(
+        "{what}: the eigenvector matrix of A has condition estimate {condition:e}, too large for the eigen-decomposition closed form (A is defective or nearly so, e.g. a critically damped mode); perturb the damping slightly or evaluate the quantity by quadrature of the PSD"
+    )]
+    IllConditioned {
+        /// Which quantity.
+        what: &'static str,
+        /// Condition estimate of the eigenvector matrix.
+        condition: f64,
+    },
+
+    /// Accumulators or histories that cannot be combined because their configuration differs.
+    #[error("{what}: {hint}")]
+    Incompatible {
+        /// What cannot be combined.
+        what: &'static str,
+        /// What must agree.
+        hint: &'static str,
+    },
 }

@@ -36,6 +36,7 @@ pub mod linalg;
 pub mod lyapunov;
 pub mod mean;
 pub mod monte_carlo;
+pub mod response;
 pub mod system;
 pub mod vehicles;
 

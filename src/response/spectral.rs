@@ -1,0 +1,318 @@
+//! Stationary spectral moments, frequency response and output PSD of a system frozen at one
+//! time.
+
+use super::moments::{FEEDTHROUGH_RTOL, feedthrough, quad};
+use crate::covariance::stationary_covariance;
+use crate::error::{Error, Result};
+use crate::{LinearSystem, SystemMatrices, check};
+use faer::c64;
+use std::f64::consts::PI;
+
+/// The one-sided spectral moments `λ_j = ∫₀^∞ ω^j G(ω) dω` of an output (`G = 2S`, `S` the
+/// two-sided PSD per rad/s), `λ₄ = None` where it is infinite.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpectralMoments {
+    /// `λ₀ = σ_x²`.
+    pub l0: f64,
+    /// `λ₁` (needs the Hilbert transform of the output).
+    pub l1: f64,
+    /// `λ₂ = σ_ẋ²`.
+    pub l2: f64,
+    /// `λ₄ = σ_ẍ²`, `None` when the output is fewer than three integrations from the noise.
+    pub l4: Option<f64>,
+}
+
+impl SpectralMoments {
+    /// Moments given by value (for instance from a measured spectrum).
+    ///
+    /// # Errors
+    /// [`Error::Negative`] / [`Error::NonFinite`] for a negative or non-finite moment, and
+    /// [`Error::OutOfRange`] if `λ₁² > λ₀ λ₂` or `λ₂² > λ₀ λ₄` (Cauchy–Schwarz).
+    pub fn new(l0: f64, l1: f64, l2: f64, l4: Option<f64>) -> Result<Self> {
+        check::non_negative("spectral moment λ₀", l0)?;
+        check::non_negative("spectral moment λ₁", l1)?;
+        check::non_negative("spectral moment λ₂", l2)?;
+        if let Some(l4) = l4 {
+            check::non_negative("spectral moment λ₄", l4)?;
+            let max = (l0 * l4).sqrt();
+            if l2 > max * (1.0 + 1e-12) {
+                return Err(Error::OutOfRange {
+                    what: "spectral moment λ₂ (must satisfy λ₂² ≤ λ₀λ₄)",
+                    value: l2,
+                    min: 0.0,
+                    max,
+                });
+            }
+        }
+        let max = (l0 * l2).sqrt();
+        if l1 > max * (1.0 + 1e-12) {
+            return Err(Error::OutOfRange {
+                what: "spectral moment λ₁ (must satisfy λ₁² ≤ λ₀λ₂)",
+                value: l1,
+                min: 0.0,
+                max,
+            });
+        }
+        Ok(Self { l0, l1, l2, l4 })
+    }
+
+    /// Vanmarcke's bandwidth `q = √(1 − λ₁²/(λ₀λ₂))` (0 for a deterministic output).
+    pub fn q(&self) -> f64 {
+        if self.l0 > 0.0 && self.l2 > 0.0 {
+            (1.0 - self.l1 * self.l1 / (self.l0 * self.l2))
+                .max(0.0)
+                .sqrt()
+        } else {
+            0.0
+        }
+    }
+
+    /// Mean zero up-crossing rate `ν₀⁺ = √(λ₂/λ₀)/(2π)` (0 for a deterministic output).
+    pub fn zero_upcrossing_rate(&self) -> f64 {
+        if self.l0 > 0.0 {
+            (self.l2 / self.l0).sqrt() / (2.0 * PI)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// `x` as a complex number.
+fn cx(re: f64) -> c64 {
+    c64::new(re, 0.0)
+}
+
+/// Solves `M x = r` in place (Gaussian elimination with partial pivoting, `M` row-major
+/// `n × n`); returns the smallest pivot magnitude relative to the largest entry.
+fn complex_solve(mut m: Vec<c64>, n: usize, rhs: &mut [Vec<c64>]) -> f64 {
+    let scale = m.iter().fold(0.0f64, |s, z| s.max(z.norm()));
+    let mut min_pivot = f64::INFINITY;
+    for col in 0..n {
+        let p = (col..n)
+            .max_by(|&a, &b| m[a * n + col].norm().total_cmp(&m[b * n + col].norm()))
+            .unwrap_or(col);
+        if p != col {
+            for j in 0..n {
+                m.swap(p * n + j, col * n + j);
+            }
+            for r in rhs.iter_mut() {
+                r.swap(p, col);
+            }
+        }
+        let piv = m[col * n + col];
+        min_pivot = min_pivot.min(piv.norm() / scale.max(f64::MIN_POSITIVE));
+        if piv.norm() == 0.0 {
+            continue;
+        }
+        for i in col + 1..n {
+            let f = m[i * n + col] / piv;
+            if f.norm() != 0.0 {
+                for j in col..n {
+                    let v = m[col * n + j];
+                    m[i * n + j] -= f * v;
+                }
+                for r in rhs.iter_mut() {
+                    let v = r[col];
+                    r[i] -= f * v;
+                }
+            }
+        }
+    }
+    for r in rhs.iter_mut() {
+        for i in (0..n).rev() {
+            let mut s = r[i];
+            for j in i + 1..n {
+                s -= m[i * n + j] * r[j];
+            }
+            r[i] = s / m[i * n + i];
+        }
+    }
+    min_pivot
+}
+
+/// Frequency response of the output row `c` of `system` frozen at `t` to each noise input:
+/// `H_c(ω) = c (iωI − A)⁻¹ B` (length `m`).
+///
+/// # Errors
+/// [`Error::DimensionMismatch`] for a row of the wrong length, [`Error::NonFinite`] for a
+/// non-finite `ω` or `t`, [`Error::Singular`] if `iω` is an eigenvalue of `A`, and the
+/// system's evaluation errors.
+pub fn frequency_response<S: LinearSystem + ?Sized>(
+    system: &S,
+    t: f64,
+    c: &[f64],
+    omega: f64,
+) -> Result<Vec<c64>> {
+    let mut m = frozen(system, t, c)?;
+    check::finite("frequency ω", omega)?;
+    response_at(&mut m, c, omega)
+}
+
+fn frozen<S: LinearSystem + ?Sized>(system: &S, t: f64, c: &[f64]) -> Result<SystemMatrices> {
+    check::finite("time t", t)?;
+    let n = system.state_dim();
+    if c.len() != n {
+        return Err(Error::DimensionMismatch {
+            what: "output row c",
+            expected: (1, n),
+            found: (1, c.len()),
+        });
+    }
+    for (j, &v) in c.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(Error::NonFinite {
+                what: "output row c",
+                row: 0,
+                col: j,
+                value: v,
+            });
+        }
+    }
+    let mut m = SystemMatrices::for_system(system)?;
+    m.evaluate(system, t)?;
+    Ok(m)
+}
+
+fn response_at(m: &mut SystemMatrices, c: &[f64], omega: f64) -> Result<Vec<c64>> {
+    let n = c.len();
+    // z solves (iωI − A)ᵀ z = cᵀ, so zᵀ = c (iωI − A)⁻¹.
+    let mat: Vec<c64> = (0..n * n)
+        .map(|k| {
+            let (i, j) = (k / n, k % n);
+            let d = if i == j {
+                c64::new(0.0, omega)
+            } else {
+                cx(0.0)
+            };
+            d - cx(m.a[(j, i)])
+        })
+        .collect();
+    let mut rhs = vec![c.iter().map(|&v| cx(v)).collect::<Vec<_>>()];
+    let piv = complex_solve(mat, n, &mut rhs);
+    if piv < 1e-14 {
+        return Err(Error::Singular {
+            what: "iωI − A of the frequency response",
+            col: 0,
+            pivot: piv,
+            hint: "iω is (nearly) an eigenvalue of A: the undamped system resonates there; add damping or move ω",
+        });
+    }
+    let z = &rhs[0];
+    Ok((0..m.b.ncols())
+        .map(|j| (0..n).map(|i| z[i] * m.b[(i, j)]).sum())
+        .collect())
+}
+
+/// Two-sided power spectral density (per rad/s) of the output row `c` of `system` frozen at
+/// `t`: `S(ω) = H_c(ω) W H_c(ω)* / (2π)`, so that `σ_x² = ∫_{−∞}^{∞} S dω` (the crate's
+/// convention `E[w wᵀ] = W δ`, `W = 2π S₀` for a white noise of two-sided PSD `S₀`). The
+/// one-sided PSD is `G(ω) = 2 S(ω)`, `ω ≥ 0`.
+///
+/// # Errors
+/// As [`frequency_response`].
+pub fn output_psd<S: LinearSystem + ?Sized>(
+    system: &S,
+    t: f64,
+    c: &[f64],
+    omega: f64,
+) -> Result<f64> {
+    let mut m = frozen(system, t, c)?;
+    check::finite("frequency ω", omega)?;
+    let h = response_at(&mut m, c, omega)?;
+    let mut s = 0.0;
+    for i in 0..h.len() {
+        for j in 0..h.len() {
+            s += (h[i] * h[j].conj()).re * m.w[(i, j)];
+        }
+    }
+    Ok(s / (2.0 * PI))
+}
+
+/// Stationary spectral moments of the output row `c` (constant) of `system` frozen at `t`:
+/// `λ₀, λ₂, λ₄` from the stationary covariance, `λ₁` from the eigen-decomposition closed form
+/// (see the [module docs](super)).
+///
+/// # Errors
+/// [`Error::Unstable`] if `A(t)` is not stable, [`Error::NoDerivative`] if `c B ≠ 0` (then
+/// `λ₁` and `λ₂` are infinite; append a filter), [`Error::IllConditioned`] if `A` is (nearly)
+/// defective, [`Error::NoConvergence`] if the eigen-decomposition fails, and the errors of
+/// [`stationary_covariance`].
+pub fn spectral_moments<S: LinearSystem + ?Sized>(
+    system: &S,
+    t: f64,
+    c: &[f64],
+) -> Result<SpectralMoments> {
+    let m = frozen(system, t, c)?;
+    let k = stationary_covariance(system, t)?;
+    let ft = feedthrough(c, &m);
+    if ft > FEEDTHROUGH_RTOL {
+        return Err(Error::NoDerivative {
+            what: "spectral moments λ₁, λ₂ of the output (ẋ = c A y)",
+            order: 1,
+            feedthrough: ft,
+        });
+    }
+    let n = c.len();
+    let row_a = |r: &[f64]| -> Vec<f64> {
+        (0..n)
+            .map(|j| (0..n).map(|i| r[i] * m.a[(i, j)]).sum())
+            .collect()
+    };
+    let d1 = row_a(c);
+    let d2 = row_a(&d1);
+    let l0 = quad(c, k.as_ref(), c).max(0.0);
+    let l2 = quad(&d1, k.as_ref(), &d1).max(0.0);
+    let l4 =
+        (feedthrough(&d1, &m) <= FEEDTHROUGH_RTOL).then(|| quad(&d2, k.as_ref(), &d2).max(0.0));
+    let l1 = lambda1(&m, c)?.clamp(0.0, (l0 * l2).sqrt());
+    Ok(SpectralMoments { l0, l1, l2, l4 })
+}
+
+/// `λ₁ = (1/π) Re Σ_{jk} u_j M_jk ū_k I_jk`, `u = cV`, `M = V⁻¹ Q V⁻*`,
+/// `I_jk = −[a Log(ia) + b̄ Log(−i b̄)]/(a + b̄)` with `a = λ_j`, `b = λ_k`.
+fn lambda1(m: &SystemMatrices, c: &[f64]) -> Result<f64> {
+    let n = c.len();
+    let eig = m.a.eigen().map_err(|_| Error::NoConvergence {
+        what: "eigen-decomposition of A for λ₁",
+        iterations: 0,
+        hint: "A may contain extreme values; rescale the model",
+    })?;
+    let v = eig.U();
+    let s = eig.S();
+    let lam: Vec<c64> = (0..n).map(|j| s[j]).collect();
+    // V⁻¹ Q: solve V X = Q column by column; then M = X V⁻* from (V X*ᵀ… ) by a second solve.
+    let vmat: Vec<c64> = (0..n * n).map(|k| v[(k / n, k % n)]).collect();
+    let mut cols: Vec<Vec<c64>> = (0..n)
+        .map(|j| (0..n).map(|i| cx(m.q[(i, j)])).collect())
+        .collect();
+    let piv = complex_solve(vmat.clone(), n, &mut cols);
+    let vnorm = vmat.iter().fold(0.0f64, |s, z| s.max(z.norm()));
+    let condition = 1.0 / piv.max(f64::MIN_POSITIVE);
+    if condition.is_nan() || condition >= 1e10 || vnorm == 0.0 {
+        return Err(Error::IllConditioned {
+            what: "λ₁ from the eigen-decomposition of A",
+            condition,
+        });
+    }
+    // X = V⁻¹ Q (cols[j] is column j). M = X V⁻* ⇔ V Mᴴ = Xᴴ: solve for the columns of Mᴴ.
+    let mut xh: Vec<Vec<c64>> = (0..n)
+        .map(|j| (0..n).map(|i| cols[i][j].conj()).collect())
+        .collect();
+    complex_solve(vmat, n, &mut xh);
+    // xh[j][i] = (Mᴴ)_{ij} ⇒ M_{ji} = conj(xh[j][i]).
+    let u: Vec<c64> = (0..n)
+        .map(|j| (0..n).map(|i| v[(i, j)] * c[i]).sum())
+        .collect();
+    let mut sum = cx(0.0);
+    let i1 = c64::new(0.0, 1.0);
+    for j in 0..n {
+        for k in 0..n {
+            let mjk = xh[j][k].conj();
+            let a = lam[j];
+            let bb = lam[k].conj();
+            let ijk = -(a * (i1 * a).ln() + bb * (-i1 * bb).ln()) / (a + bb);
+            sum += u[j] * mjk * u[k].conj() * ijk;
+        }
+    }
+    Ok(sum.re / PI)
+}
