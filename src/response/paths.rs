@@ -330,6 +330,7 @@ impl PathAccumulator for FirstPassageCounter {
             self.paths += 1;
         }
         self.busy = false;
+        self.failed = false;
         self.prev = None;
     }
 
@@ -417,6 +418,7 @@ impl PathAccumulator for MaxAbsRecorder {
         if self.busy {
             self.maxima.push(self.current);
         }
+        self.current = 0.0;
         self.busy = false;
     }
 
