@@ -289,7 +289,7 @@ fn spectral_moments_against_scipy() {
             9.491415800330487e-02,
             2.666384519879919e-01,
             8.307745971781302e-01,
-            1.093822847087310e+01,
+            1.09382284708731e+01,
         ],
     );
 }
@@ -355,7 +355,7 @@ fn psd_and_frequency_response() {
     ] {
         let sm = spectral_moments(&sys, 0.0, &c).unwrap();
         let g = |w: f64| 2.0 * output_psd(&sys, 0.0, &c, w).unwrap();
-        let l0 = integrate_half_line(&g, 40_000);
+        let l0 = integrate_half_line(g, 40_000);
         let l1 = integrate_half_line(|w| w * g(w), 40_000);
         let l2 = integrate_half_line(|w| w * w * g(w), 40_000);
         assert!(rel(l0, sm.l0) < 1e-8, "λ₀ {l0} vs {}", sm.l0);
