@@ -768,3 +768,217 @@ fn bad_input_is_a_typed_error() {
     assert!(e.contains("S–N exponent k"), "{e}");
     let _ = LinearSystem::state_dim(&sdof());
 }
+
+// ---------------------------------------------------------------- Monte Carlo checks
+
+/// SplitMix64 with Box–Muller: an independent Gaussian stream for the sample paths.
+struct Gauss(u64, Option<f64>);
+
+impl Gauss {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn sample(&mut self) -> f64 {
+        if let Some(v) = self.1.take() {
+            return v;
+        }
+        let u1 = ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
+        let u2 = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let r = (-2.0 * u1.ln()).sqrt();
+        self.1 = Some(r * (2.0 * PI * u2).sin());
+        r * (2.0 * PI * u2).cos()
+    }
+}
+
+/// Lower Cholesky factor of a PSD matrix, skipping (numerically) zero pivots.
+fn cholesky(k: randvib::faer::MatRef<'_, f64>) -> Mat<f64> {
+    let n = k.nrows();
+    let mut l = Mat::<f64>::zeros(n, n);
+    let scale = (0..n).map(|i| k[(i, i)]).fold(0.0, f64::max);
+    for j in 0..n {
+        let d = k[(j, j)] - (0..j).map(|p| l[(j, p)] * l[(j, p)]).sum::<f64>();
+        if d <= 1e-14 * scale {
+            continue;
+        }
+        let d = d.sqrt();
+        l[(j, j)] = d;
+        for i in j + 1..n {
+            l[(i, j)] = (k[(i, j)] - (0..j).map(|p| l[(i, p)] * l[(j, p)]).sum::<f64>()) / d;
+        }
+    }
+    l
+}
+
+/// Exact-discretization sample paths of output `c` of a time-invariant system, fed to `sink`.
+fn simulate(
+    sys: &StateSpace,
+    c: &[f64],
+    k0: Option<Mat<f64>>,
+    h: f64,
+    steps: usize,
+    paths: usize,
+    seed: u64,
+    sink: &mut dyn FnMut(&[f64], &[f64]),
+) {
+    let n = sys.state_dim();
+    let q = sys.b() * sys.w() * sys.b().transpose();
+    let mut d = randvib::discretize::Discretization::new(n);
+    d.compute(sys.a(), q.as_ref(), h).unwrap();
+    let phi = d.phi().to_owned();
+    let lq = cholesky(d.qd());
+    let l0 = k0.map(|k| cholesky(k.as_ref()));
+    let t: Vec<f64> = (0..=steps).map(|i| i as f64 * h).collect();
+    let mut x = vec![0.0; steps + 1];
+    let mut g = Gauss(seed, None);
+    let (mut y, mut yn, mut xi) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    for _ in 0..paths {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        if let Some(l0) = &l0 {
+            xi.iter_mut().for_each(|v| *v = g.sample());
+            for i in 0..n {
+                y[i] = (0..=i).map(|j| l0[(i, j)] * xi[j]).sum();
+            }
+        }
+        x[0] = (0..n).map(|i| c[i] * y[i]).sum();
+        for s in 1..=steps {
+            xi.iter_mut().for_each(|v| *v = g.sample());
+            for i in 0..n {
+                yn[i] = (0..n).map(|j| phi[(i, j)] * y[j]).sum::<f64>()
+                    + (0..=i).map(|j| lq[(i, j)] * xi[j]).sum::<f64>();
+            }
+            std::mem::swap(&mut y, &mut yn);
+            x[s] = (0..n).map(|i| c[i] * y[i]).sum();
+        }
+        sink(&t, &x);
+    }
+}
+
+/// Crossing rates, first passage, extremes and rainflow damage of the SDOF oscillator from rest
+/// and from a stationary start, against 4000 sample paths.
+#[test]
+fn sdof_against_sample_paths() {
+    let sys = sdof();
+    let c = [1.0, 0.0];
+    let sm = spectral_moments(&sys, 0.0, &c).unwrap();
+    let sigma = sm.l0.sqrt();
+    let (h, steps, paths) = (0.01, 3000, 4000);
+    let t_end = h * steps as f64;
+    let bins = TimeBins::new(0.0, 1.0, 30).unwrap();
+    let b_cross = 1.5 * sigma;
+    let b_fp = 2.0 * sigma;
+    let sn = SnCurve::new(3.0, 1.0).unwrap();
+
+    // Covariance history from rest (exact stepper), one point per step.
+    let rows = OutputRows::new(&sys, &mat![[1.0, 0.0]], 0, 0.0).unwrap();
+    let grid = TimeGrid::new(0.0, h, steps).unwrap();
+    let mut solver = Exponential::new(&sys).unwrap();
+    let mut k = Mat::<f64>::zeros(2, 2);
+    let mut hist = Vec::new();
+    propagate(
+        &sys,
+        &mut solver,
+        &grid,
+        k.as_mut(),
+        &Schedule::Every(1),
+        &mut |_i: usize, t: f64, k: randvib::faer::MatRef<'_, f64>| {
+            let m = rows.moments(k).unwrap();
+            hist.push(ResponsePoint::new(t, CrossingMoments::from_moments(&m), sm.q()).unwrap());
+        },
+    )
+    .unwrap();
+    let stat = stationary_history(&sm, t_end, steps);
+
+    for (start, k0, h_ref) in [
+        (Start::Rest, None, &hist),
+        (
+            Start::Stationary,
+            Some(randvib::covariance::stationary_covariance(&sys, 0.0).unwrap()),
+            &stat,
+        ),
+    ] {
+        let mut cc = CrossingCounter::new(b_cross, bins).unwrap();
+        let mut fp = FirstPassageCounter::new(Barrier::Double(b_fp), bins).unwrap();
+        let mut mx = MaxAbsRecorder::new();
+        let mut rd = RainflowDamage::new(sn);
+        simulate(
+            &sys,
+            &c,
+            k0,
+            h,
+            steps,
+            paths,
+            7 + start as u64,
+            &mut |t, x| {
+                cc.add_path(t, x).unwrap();
+                fp.add_path(t, x).unwrap();
+                mx.add_path(t, x).unwrap();
+                rd.add_path(t, x).unwrap();
+            },
+        );
+        // Up-crossing rate per 1 s bin: the bin average of ν⁺(t) within 4 standard errors.
+        let rate = cc.up_rate();
+        let mut worst: f64 = 0.0;
+        for (i, &r_mc) in rate.iter().enumerate() {
+            let pts = &h_ref[i * 100..=(i + 1) * 100];
+            let nu: Vec<f64> = pts
+                .iter()
+                .map(|p| up_crossing_rate(&p.moments, b_cross).unwrap())
+                .collect();
+            let avg = (nu.iter().sum::<f64>() - 0.5 * (nu[0] + nu[100])) / 100.0;
+            let se = (cc.up_counts()[i].max(1) as f64).sqrt() / paths as f64;
+            worst = worst.max((r_mc - avg).abs() / se);
+            assert!(
+                (r_mc - avg).abs() < 4.0 * se + 1e-3 * avg,
+                "{start:?} bin {i}: MC {r_mc} vs {avg} (se {se})"
+            );
+        }
+        // First passage of |x| > 2σ over 30 s, and the largest |x|.
+        let pf_mc = *fp.probability().last().unwrap();
+        let se = (pf_mc * (1.0 - pf_mc) / paths as f64).sqrt();
+        let pf_p = *first_passage(h_ref, Barrier::Double(b_fp), Method::Poisson, start)
+            .unwrap()
+            .last()
+            .unwrap();
+        let pf_v = *first_passage(h_ref, Barrier::Double(b_fp), Method::Vanmarcke, start)
+            .unwrap()
+            .last()
+            .unwrap();
+        let ex_p = max_abs_stats(h_ref, Method::Poisson, start).unwrap();
+        let ex_v = max_abs_stats(h_ref, Method::Vanmarcke, start).unwrap();
+        let d_nb = narrow_band(&sm, &sn).unwrap() * t_end;
+        eprintln!(
+            "{start:?}: crossing worst |Δ|/se {worst:.2}; P_f MC {pf_mc:.4} ± {se:.4}, Poisson {pf_p:.4}, Vanmarcke {pf_v:.4}; \
+             E[max]/σ MC {:.4} ± {:.4}, Poisson {:.4}, Vanmarcke {:.4}; std/σ MC {:.4}, Poisson {:.4}, Vanmarcke {:.4}; \
+             damage MC {:.4} ± {:.4}, narrow-band {:.4}",
+            mx.mean() / sigma,
+            mx.std() / sigma / (paths as f64).sqrt(),
+            ex_p.mean / sigma,
+            ex_v.mean / sigma,
+            mx.std() / sigma,
+            ex_p.std / sigma,
+            ex_v.std / sigma,
+            rd.mean(),
+            rd.std_error(),
+            d_nb,
+        );
+        // Poisson is conservative for this narrow-band response; Vanmarcke is close.
+        assert!(pf_p > pf_mc + 3.0 * se, "Poisson P_f {pf_p} vs MC {pf_mc}");
+        assert!(
+            (pf_v - pf_mc).abs() < 0.25 * pf_mc,
+            "Vanmarcke P_f {pf_v} vs MC {pf_mc}"
+        );
+        assert!(ex_p.mean > mx.mean());
+        assert!((ex_v.mean - mx.mean()).abs() < 0.05 * mx.mean());
+        if start == Start::Stationary {
+            assert!(
+                (rd.mean() - d_nb).abs() < 0.1 * d_nb,
+                "rainflow {} vs narrow-band {d_nb}",
+                rd.mean()
+            );
+        }
+    }
+}
