@@ -3,6 +3,9 @@
 //! Reference values marked "SciPy" come from `tests/reference/response_spectral.py`
 //! (adaptive quadrature of the PSD with scipy.integrate.quad); run it to reproduce them.
 
+// Small dense loops index several arrays with one variable, as in the crate.
+#![allow(clippy::needless_range_loop)]
+
 use randvib::covariance::{Exponential, Schedule, TimeGrid, propagate};
 use randvib::faer::{Mat, MatMut, mat};
 use randvib::response::*;
@@ -814,6 +817,7 @@ fn cholesky(k: randvib::faer::MatRef<'_, f64>) -> Mat<f64> {
 }
 
 /// Exact-discretization sample paths of output `c` of a time-invariant system, fed to `sink`.
+#[allow(clippy::too_many_arguments)]
 fn simulate(
     sys: &StateSpace,
     c: &[f64],
