@@ -986,3 +986,45 @@ fn sdof_against_sample_paths() {
         }
     }
 }
+
+/// Spectral fatigue damage of a wide-band output (the filtered oscillator, λ₄ finite) against
+/// rainflow counting of stationary sample paths.
+#[test]
+fn fatigue_against_rainflow_of_sample_paths() {
+    for (name, sys, c) in [
+        ("filtered oscillator", filtered(), vec![1.0, 0.0, 0.0]),
+        (
+            "two-mass x₂ − x₁",
+            two_mass(),
+            vec![-1.0, 1.0, 0.0, 0.0, 0.0],
+        ),
+    ] {
+        let rows = OutputRows::constant(&sys, &c, 0.0).unwrap();
+        assert!(rows.d2.is_ok());
+        let sm = spectral_moments(&sys, 0.0, &c).unwrap();
+        let sn = SnCurve::new(4.0, 1.0).unwrap();
+        let (h, steps, paths) = (0.01, 10_000, 400);
+        let t_end = h * steps as f64;
+        let k0 = randvib::covariance::stationary_covariance(&sys, 0.0).unwrap();
+        let mut rd = RainflowDamage::new(sn);
+        simulate(&sys, &c, Some(k0), h, steps, paths, 99, &mut |t, x| {
+            rd.add_path(t, x).unwrap()
+        });
+        let nb = narrow_band(&sm, &sn).unwrap() * t_end;
+        let dk = dirlik(&sm, &sn).unwrap() * t_end;
+        let tb = tovo_benasciutti(&sm, &sn).unwrap() * t_end;
+        eprintln!(
+            "{name}, k = 4, 100 s: rainflow {:.4e} ± {:.4e}; narrow-band {nb:.4e}, Dirlik {dk:.4e}, Tovo–Benasciutti {tb:.4e}; α₁ = {:.3}, α₂ = {:.3}",
+            rd.mean(),
+            rd.std_error(),
+            sm.l1 / (sm.l0 * sm.l2).sqrt(),
+            sm.l2 / (sm.l0 * sm.l4.unwrap()).sqrt()
+        );
+        assert!(nb >= rd.mean(), "{name}: narrow-band is an upper bound");
+        assert!((dk - rd.mean()).abs() < 0.1 * rd.mean(), "{name}: Dirlik");
+        assert!(
+            (tb - rd.mean()).abs() < 0.1 * rd.mean(),
+            "{name}: Tovo–Benasciutti"
+        );
+    }
+}

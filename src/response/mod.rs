@@ -57,7 +57,7 @@
 //! stationary or quasi-stationary bandwidth supplied per point.
 //!
 //! ## Extremes ([`max_abs_stats`]; Davenport 1964, Der Kiureghian 1980)
-//! $$ F(b) = P\big(\max_{[0,T]} |x| \le b\big) = L_0 \exp\Big(-\int_0^T h(b, t)\, dt\Big), \quad
+//! $$ F(b) = P\big(\max_{0 \le t \le T} |x| \le b\big) = L_0 \exp\Big(-\int_0^T h(b, t)\, dt\Big), \quad
 //!    \mathbb E[\max] = \int_0^\infty [1 - F]\, db, \quad
 //!    \mathbb E[\max^2] = \int_0^\infty 2b\, [1 - F]\, db. $$
 //! Stationary peak factors `p = E[max]/σ_x` with `ν = 2ν₀⁺ = √(λ₂/λ₀)/π`:

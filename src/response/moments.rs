@@ -179,6 +179,22 @@ impl OutputRows {
         Ok(Self { t, c, d1, d2, cf })
     }
 
+    /// The rows of a constant output row `c` (length `n`) at time `t`; as [`new`](Self::new).
+    ///
+    /// # Errors
+    /// As [`new`](Self::new), and [`Error::DimensionMismatch`] for a row of the wrong length.
+    pub fn constant<S: LinearSystem + ?Sized>(system: &S, c: &[f64], t: f64) -> Result<Self> {
+        let n = system.state_dim();
+        if c.len() != n {
+            return Err(Error::DimensionMismatch {
+                what: "output row c",
+                expected: (1, n),
+                found: (1, c.len()),
+            });
+        }
+        Self::new(system, &Mat::from_fn(1, n, |_, j| c[j]), 0, t)
+    }
+
     /// Second moments from the state covariance `K` at [`t`](Self::t).
     ///
     /// # Errors
