@@ -895,6 +895,13 @@ fn sdof_against_sample_paths() {
     )
     .unwrap();
     let stat = stationary_history(&sm, t_end, steps);
+    // The same history with the non-stationary bandwidth q(t) of the pre-envelope covariance.
+    let env = envelope_moments(&sys, &c, h, steps).unwrap();
+    let hist_q: Vec<ResponsePoint> = hist
+        .iter()
+        .zip(&env)
+        .map(|(p, e)| ResponsePoint { q: e.q(), ..*p })
+        .collect();
 
     for (start, k0, h_ref) in [
         (Start::Rest, None, &hist),
@@ -953,6 +960,22 @@ fn sdof_against_sample_paths() {
             .unwrap();
         let ex_p = max_abs_stats(h_ref, Method::Poisson, start).unwrap();
         let ex_v = max_abs_stats(h_ref, Method::Vanmarcke, start).unwrap();
+        if start == Start::Rest {
+            let pf_q = *first_passage(&hist_q, Barrier::Double(b_fp), Method::Vanmarcke, start)
+                .unwrap()
+                .last()
+                .unwrap();
+            let ex_q = max_abs_stats(&hist_q, Method::Vanmarcke, start).unwrap();
+            eprintln!(
+                "Rest, Vanmarcke with q(t): P_f {pf_q:.4}, E[max]/σ {:.4}",
+                ex_q.mean / sigma
+            );
+            // The non-stationary bandwidth removes most of Vanmarcke's error from rest.
+            assert!(
+                (pf_q - pf_mc).abs() < 0.05 * pf_mc && (pf_q - pf_mc).abs() < (pf_v - pf_mc).abs()
+            );
+            assert!((ex_q.mean - mx.mean()).abs() < 0.015 * mx.mean());
+        }
         let d_nb = narrow_band(&sm, &sn).unwrap() * t_end;
         eprintln!(
             "{start:?}: crossing worst |Δ|/se {worst:.2}; P_f MC {pf_mc:.4} ± {se:.4}, Poisson {pf_p:.4}, Vanmarcke {pf_v:.4}; \
@@ -1027,4 +1050,94 @@ fn fatigue_against_rainflow_of_sample_paths() {
             "{name}: Tovo–Benasciutti"
         );
     }
+}
+
+/// The non-stationary λ₁(t) from rest tends to the stationary closed form; λ₀, λ₂ follow the
+/// covariance; q(t) stays in [0, 1].
+#[test]
+fn envelope_lambda1_from_rest() {
+    // Long enough for the slowest mode's transient (and the memory term's e^{−στ}/τ tail) to
+    // decay below the tolerances.
+    for (sys, c, h, steps) in [
+        (sdof(), vec![1.0, 0.0], 0.01, 8000),
+        (two_mass(), vec![-1.0, 1.0, 0.0, 0.0, 0.0], 0.02, 12_000),
+    ] {
+        let sm = spectral_moments(&sys, 0.0, &c).unwrap();
+        let hist = envelope_moments(&sys, &c, h, steps).unwrap();
+        let last = hist.last().unwrap();
+        eprintln!(
+            "λ₁(T) = {} vs stationary {} (rel {:.2e}); λ₀ rel {:.2e}; q(1 s) = {:.4}, q∞ = {:.4}, q(T) = {:.4}",
+            last.l1,
+            sm.l1,
+            rel(last.l1, sm.l1),
+            rel(last.l0, sm.l0),
+            hist[100].q(),
+            sm.q(),
+            last.q()
+        );
+        assert!(rel(last.l0, sm.l0) < 1e-6);
+        assert!(rel(last.l2, sm.l2) < 1e-6);
+        assert!(rel(last.l1, sm.l1) < 1e-6, "λ₁ {} vs {}", last.l1, sm.l1);
+        assert!(
+            hist.iter()
+                .all(|p| (0.0..=1.0).contains(&p.q()) && p.l1.is_finite())
+        );
+    }
+}
+
+/// λ₁(t) during the transient from rest against a direct evaluation of the memory integral
+/// `D(t) = (1/π) ∫₀ᵗ (e^{Aτ}Q − Q e^{Aᵀτ})/τ dτ` (no exponential sum) and RK4 for
+/// `Ċ = AC + CAᵀ + D`; and against the quasi-stationary value it differs from.
+#[test]
+fn envelope_lambda1_transient_against_direct_quadrature() {
+    let sys = sdof();
+    let a = sys.a().to_owned();
+    let q = sys.b() * sys.w() * sys.b().transpose();
+    let (delta, n_fine) = (5e-4, 10_000); // τ grid on [0, 5 s]
+    let step = randvib::linalg::expm::expm((&a * delta).as_ref()).unwrap();
+    // D on the fine grid by the cumulative trapezoidal rule.
+    let mut e = Mat::<f64>::identity(2, 2);
+    let g = |e: &Mat<f64>, tau: f64| -> Mat<f64> {
+        if tau == 0.0 {
+            &a * &q - &q * a.transpose()
+        } else {
+            (e * &q - &q * e.transpose()) * (1.0 / tau)
+        }
+    };
+    let mut d = vec![Mat::<f64>::zeros(2, 2)];
+    let mut g_prev = g(&e, 0.0);
+    for k in 1..=n_fine {
+        e = &e * &step;
+        let g_k = g(&e, k as f64 * delta);
+        let next = &d[k - 1] + (&g_prev + &g_k) * (0.5 * delta / PI);
+        d.push(next);
+        g_prev = g_k;
+    }
+    // RK4 for C with step 2δ (midpoints on the grid).
+    let rhs = |c: &Mat<f64>, dd: &Mat<f64>| -> Mat<f64> { &a * c + c * a.transpose() + dd };
+    let mut c = Mat::<f64>::zeros(2, 2);
+    let hh = 2.0 * delta;
+    for k in (0..n_fine).step_by(2) {
+        let k1 = rhs(&c, &d[k]);
+        let k2 = rhs(&(&c + &k1 * (0.5 * hh)), &d[k + 1]);
+        let k3 = rhs(&(&c + &k2 * (0.5 * hh)), &d[k + 1]);
+        let k4 = rhs(&(&c + &k3 * hh), &d[k + 2]);
+        c = &c + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (hh / 6.0);
+    }
+    let l1_direct = c[(0, 1)]; // c = [1, 0], d₁ = cA = [0, 1]
+    let hist = envelope_moments(&sys, &[1.0, 0.0], 0.01, 500).unwrap();
+    let at5 = hist.last().unwrap();
+    assert!((at5.t - 5.0).abs() < 1e-12);
+    let sm = spectral_moments(&sys, 0.0, &[1.0, 0.0]).unwrap();
+    eprintln!(
+        "λ₁(5 s): envelope {} direct {} (rel {:.2e}); q(5 s) = {:.4} vs quasi-stationary q∞ = {:.4}",
+        at5.l1,
+        l1_direct,
+        rel(at5.l1, l1_direct),
+        at5.q(),
+        sm.q()
+    );
+    // During the build-up the response is wider-band than the stationary one.
+    assert!(at5.q() > 1.3 * sm.q());
+    assert!(rel(at5.l1, l1_direct) < 1e-6, "{} vs {l1_direct}", at5.l1);
 }

@@ -38,6 +38,15 @@
 //! A defective (critically damped) `A` gives
 //! [`Error::IllConditioned`](crate::Error::IllConditioned).
 //!
+//! ## Non-stationary λ₁(t) ([`envelope_moments`]; Di Paola & Petrucci 1990)
+//! For a time-invariant system from rest the pre-envelope covariance `C = E[y ỹᵀ]`
+//! (`ỹ` driven by the Hilbert transform of the noise) obeys
+//! $$ \dot C = A C + C A^\mathsf T + D(t), \qquad
+//!    D(t) = \frac{1}{\pi}\int_0^t \frac{e^{A\tau} Q - Q e^{A^\mathsf T \tau}}{\tau}\, d\tau,
+//!    \qquad \lambda_1(t) = c\, C(t)\, d_1^\mathsf T, $$
+//! with `1/τ ≈ Σ_l a_l e^{−b_l τ}`, `b_l = e^{x_l}`, `a_l = Δx b_l` (trapezoidal rule in
+//! `x = ln u` of `∫₀^∞ e^{−uτ} du`) turning the memory into auxiliary matrix states.
+//!
 //! ## Crossing rates ([`up_crossing_rate`]; Rice 1944)
 //! $$ \nu^+(b, t) = \frac{\varphi(u)}{\sigma_x}\big[s\,\varphi(\eta) + \mu\,\Phi(\eta)\big],\quad
 //!    u = \frac{b - m}{\sigma_x},\ s = \sigma_{\dot x}\sqrt{1 - \rho^2},\
@@ -90,6 +99,7 @@
 //!
 //! ## Sources
 //! S. O. Rice, *Mathematical analysis of random noise*, Bell Syst. Tech. J. 23–24 (1944–45);
+//! M. Di Paola, G. Petrucci, J. Appl. Mech. 57 (1990) 218 (pre-envelope covariance);
 //! E. H. Vanmarcke, *On the distribution of the first-passage time for normal stationary random
 //! processes*, J. Appl. Mech. 42 (1975) 215–220; A. G. Davenport, *Note on the distribution of
 //! the largest value of a random function*, Proc. ICE 28 (1964) 187–196; A. Der Kiureghian,
@@ -100,6 +110,7 @@
 //! practices for cycle counting in fatigue analysis*.
 
 mod crossing;
+mod envelope;
 mod extremes;
 mod fatigue;
 mod first_passage;
@@ -110,6 +121,7 @@ mod special;
 mod spectral;
 
 pub use crossing::{CrossingMoments, down_crossing_rate, out_crossing_rate, up_crossing_rate};
+pub use envelope::{EnvelopeMoments, envelope_moments};
 pub use extremes::{ExtremeStats, davenport, der_kiureghian, max_abs_cdf, max_abs_stats};
 pub use fatigue::{
     FatigueMethod, SnCurve, damage_history, damage_rate, dirlik, narrow_band, tovo_benasciutti,

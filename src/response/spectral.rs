@@ -84,7 +84,7 @@ fn cx(re: f64) -> c64 {
 
 /// Solves `M x = r` in place (Gaussian elimination with partial pivoting, `M` row-major
 /// `n × n`); returns the smallest pivot magnitude relative to the largest entry.
-fn complex_solve(mut m: Vec<c64>, n: usize, rhs: &mut [Vec<c64>]) -> f64 {
+pub(crate) fn complex_solve(mut m: Vec<c64>, n: usize, rhs: &mut [Vec<c64>]) -> f64 {
     let scale = m.iter().fold(0.0f64, |s, z| s.max(z.norm()));
     let mut min_pivot = f64::INFINITY;
     for col in 0..n {
