@@ -5,6 +5,28 @@
 //! Throughout, `x = c(t) y` is an output of `ẏ = A y + B w + f`,
 //! `E[w(t) w(s)ᵀ] = W δ(t − s)`, with state mean `m_y` and covariance `K`, and `Q = B W Bᵀ`.
 //!
+//! ```
+//! use randvib::faer::mat;
+//! use randvib::response::*;
+//! use randvib::StateSpace;
+//! // SDOF x'' + 2ζω x' + ω² x = w, ω = 2, ζ = 0.05, W = 2π S₀ with S₀ = 1.
+//! let w = mat![[2.0 * std::f64::consts::PI]];
+//! let sys = StateSpace::new(mat![[0.0, 1.0], [-4.0, -0.2]], mat![[0.0], [1.0]], w)?;
+//! let sm = spectral_moments(&sys, 0.0, &[1.0, 0.0])?;
+//! let sigma = sm.l0.sqrt();
+//! // Stationary crossings of 2σ and the first-passage probability of |x| > 3σ over 100 s.
+//! let cm = CrossingMoments::new(0.0, 0.0, sigma, sm.l2.sqrt(), 0.0)?;
+//! let nu = up_crossing_rate(&cm, 2.0 * sigma)?;
+//! assert!((nu - sm.zero_upcrossing_rate() * (-2.0f64).exp()).abs() < 1e-12);
+//! let history: Vec<_> = (0..=100)
+//!     .map(|i| ResponsePoint::new(i as f64, cm, sm.q()))
+//!     .collect::<Result<_, _>>()?;
+//! let barrier = Barrier::Double(3.0 * sigma);
+//! let pf = first_passage(&history, barrier, Method::Vanmarcke, Start::Stationary)?;
+//! assert!(pf[100] > 0.0 && pf[100] < 1.0);
+//! # Ok::<(), randvib::Error>(())
+//! ```
+//!
 //! ## Output moments ([`OutputRows`])
 //! $$ \dot x = d_1 y + c f + c B w, \qquad d_1 = c A + \dot c, $$
 //! so `ẋ` is a process with finite variance only when `c B = 0`, tested scale-aware as
