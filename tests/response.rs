@@ -431,7 +431,7 @@ fn first_passage_from_rest_over_a_covariance_history() {
         &mut solver,
         &grid,
         k.as_mut(),
-        &Schedule::Every(1),
+        &Schedule::EverySteps(1),
         &mut |_i: usize, t: f64, k: randvib::faer::MatRef<'_, f64>| {
             let m = rows.moments(k).unwrap();
             hist.push(ResponsePoint::new(t, CrossingMoments::from_moments(&m), sm.q()).unwrap());
@@ -887,7 +887,7 @@ fn sdof_against_sample_paths() {
         &mut solver,
         &grid,
         k.as_mut(),
-        &Schedule::Every(1),
+        &Schedule::EverySteps(1),
         &mut |_i: usize, t: f64, k: randvib::faer::MatRef<'_, f64>| {
             let m = rows.moments(k).unwrap();
             hist.push(ResponsePoint::new(t, CrossingMoments::from_moments(&m), sm.q()).unwrap());

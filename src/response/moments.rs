@@ -125,7 +125,7 @@ impl OutputRows {
     {
         check::finite("time t", t)?;
         let n = system.state_dim();
-        check::output_columns("output map C", outputs, n)?;
+        crate::system::output_columns("output map C", outputs, n)?;
         if index >= outputs.output_dim() {
             return Err(Error::OutOfRange {
                 what: "output index",
