@@ -1,8 +1,9 @@
 //! A stepper reused with another system of the same size must not reuse the first system's
 //! cached matrices or factorizations: its result equals that of a fresh stepper, bit for bit.
 
-use faer::{Mat, MatMut, mat};
+use faer::{Col, Mat, MatMut, mat};
 use randvib::covariance::{CovarianceSolver, CrankNicolson, Exponential, ThetaMethod};
+use randvib::mean::{ExponentialMean, MeanSolver, Trapezoidal};
 use randvib::{FnSystem, LinearSystem, StateSpace};
 
 fn oscillator(omega: f64, zeta: f64) -> StateSpace {
@@ -144,5 +145,43 @@ fn switching_between_time_invariant_and_time_varying() {
                 run(&mut Exponential::new(sys).unwrap(), sys, 0.0)
             );
         }
+    }
+}
+
+fn forced(omega: f64) -> StateSpace {
+    oscillator(omega, 0.1)
+        .with_forcing(faer::col![0.0, 1.0])
+        .unwrap()
+}
+
+fn run_mean<S: LinearSystem + ?Sized, M: MeanSolver<S>>(
+    solver: &mut M,
+    sys: &S,
+    t0: f64,
+) -> Col<f64> {
+    let mut m = faer::col![0.3, -0.2];
+    let h = 0.01;
+    for i in 0..200 {
+        solver.step(sys, t0 + i as f64 * h, h, m.as_mut()).unwrap();
+    }
+    m
+}
+
+#[test]
+fn mean_steppers_notice_another_system() {
+    let (a, b) = (forced(2.0), forced(2.5));
+    for t in [0.0, 2.0] {
+        let mut tr = Trapezoidal::new(&a).unwrap();
+        let mut ex = ExponentialMean::new(&a).unwrap();
+        run_mean(&mut tr, &a, 0.0);
+        run_mean(&mut ex, &a, 0.0);
+        assert_eq!(
+            run_mean(&mut tr, &b, t),
+            run_mean(&mut Trapezoidal::new(&b).unwrap(), &b, t)
+        );
+        assert_eq!(
+            run_mean(&mut ex, &b, t),
+            run_mean(&mut ExponentialMean::new(&b).unwrap(), &b, t)
+        );
     }
 }

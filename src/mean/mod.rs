@@ -22,6 +22,7 @@ use crate::discretize::Discretization;
 use crate::error::{Error, Result};
 use crate::linalg::small::Lu;
 use crate::system::system_dims as check_system;
+use crate::system::system_id;
 use crate::time::{self, same_time};
 use crate::{LinearSystem, SystemMatrices, check};
 use faer::{Col, ColMut, ColRef, Mat};
@@ -60,8 +61,13 @@ pub struct Trapezoidal {
     start: SystemMatrices,
     end: SystemMatrices,
     start_time: Option<f64>,
+    /// The system object `start` was evaluated from ([`system_id`]).
+    source: usize,
     time_invariant: bool,
     factored_h: Option<f64>,
+    /// The `A(t + h)` the factorization was built from (time-invariant systems reuse it only
+    /// while the system passed still has this `A`).
+    factored_a: Mat<f64>,
     lu: Lu,
     lhs: Mat<f64>,
     rhs: Col<f64>,
@@ -80,8 +86,10 @@ impl Trapezoidal {
             start: SystemMatrices::for_system(system)?,
             end: SystemMatrices::for_system(system)?,
             start_time: None,
+            source: 0,
             time_invariant: system.is_time_invariant(),
             factored_h: None,
+            factored_a: Mat::zeros(n, n),
             lu: Lu::new(n),
             lhs: Mat::zeros(n, n),
             rhs: Col::zeros(n),
@@ -111,8 +119,8 @@ impl Stepper for Trapezoidal {
 }
 
 impl Trapezoidal {
-    /// Forgets cached system matrices and factorizations (call if the system changed
-    /// between steps; done automatically after an error).
+    /// Forgets cached system matrices and factorizations. Never required for correctness
+    /// (caches are checked against the system passed to each step); done after an error.
     pub fn reset(&mut self) {
         self.start_time = None;
         self.factored_h = None;
@@ -131,11 +139,16 @@ impl Trapezoidal {
         let n = self.n;
         // The forcing may vary even for a time-invariant A: always evaluate both ends, but
         // reuse the end of the previous step.
-        if !self.start_time.is_some_and(|s| same_time(s, t, h)) {
+        let id = system_id(system);
+        if !(self.source == id && self.start_time.is_some_and(|s| same_time(s, t, h))) {
             self.start.evaluate(system, t)?;
         }
+        self.source = id;
         self.end.evaluate(system, t + h)?;
-        if !(self.time_invariant && self.factored_h == Some(h)) {
+        self.time_invariant = system.is_time_invariant();
+        let reusable =
+            self.time_invariant && self.factored_h == Some(h) && self.factored_a == self.end.a;
+        if !reusable {
             for j in 0..n {
                 for i in 0..n {
                     self.lhs[(i, j)] = -0.5 * h * self.end.a[(i, j)];
@@ -148,6 +161,9 @@ impl Trapezoidal {
                 "the step is too large for the system's eigenvalues, or the system is degenerate",
             )?;
             self.factored_h = if self.time_invariant { Some(h) } else { None };
+            if self.time_invariant {
+                self.factored_a.copy_from(&self.end.a);
+            }
         }
         for i in 0..n {
             let mut s = m[i];
@@ -172,6 +188,8 @@ pub struct ExponentialMean {
     disc: Discretization,
     time_invariant: bool,
     cached_h: Option<f64>,
+    /// The `A` the cached transition was computed from.
+    cached_a: Mat<f64>,
     next: Col<f64>,
 }
 
@@ -188,13 +206,15 @@ impl ExponentialMean {
             disc: Discretization::new(n),
             time_invariant: system.is_time_invariant(),
             cached_h: None,
+            cached_a: Mat::zeros(n, n),
             next: Col::zeros(n),
         })
     }
 }
 
 impl ExponentialMean {
-    /// Forgets the cached transition (call if the system changed between steps).
+    /// Forgets the cached transition. Never required for correctness (the cache is checked
+    /// against the system passed to each step).
     pub fn reset(&mut self) {
         self.cached_h = None;
     }
@@ -207,12 +227,18 @@ impl<S: LinearSystem + ?Sized> MeanSolver<S> for ExponentialMean {
         check_args(self.n, t, h, m.as_ref())?;
         let n = self.n;
         self.mid.evaluate(system, t + 0.5 * h)?;
-        if !(self.time_invariant && self.cached_h == Some(h)) {
+        self.time_invariant = system.is_time_invariant();
+        // The cache is reused only for the same h and the same A (another system of the same
+        // size passed to this stepper gets its own transition).
+        if !(self.time_invariant && self.cached_h == Some(h) && self.cached_a == self.mid.a) {
             // Dropped first: a failed discretization overwrites the workspace.
             self.cached_h = None;
             self.disc
                 .compute_with_input(self.mid.a.as_ref(), self.mid.q.as_ref(), h)?;
-            self.cached_h = if self.time_invariant { Some(h) } else { None };
+            if self.time_invariant {
+                self.cached_a.copy_from(&self.mid.a);
+                self.cached_h = Some(h);
+            }
         }
         let phi = self.disc.phi();
         let gamma = self.disc.gamma();
