@@ -2,21 +2,15 @@
 //! or producing one outside the positive semidefinite cone, returns a typed error naming the
 //! step; it never clamps or returns a negative variance as `Ok`.
 
+mod common;
+
+use common::oscillator;
 use faer::{Mat, mat};
 use randvib::covariance::{CovarianceSolver, CrankNicolson, Exponential, ThetaMethod};
 use randvib::{Error, LinearSystem, StateSpace};
 
 fn ou() -> StateSpace {
     StateSpace::new(mat![[-1.0]], mat![[1.0]], mat![[1.0]]).unwrap()
-}
-
-fn oscillator(omega: f64, zeta: f64) -> StateSpace {
-    StateSpace::new(
-        mat![[0.0, 1.0], [-omega * omega, -2.0 * zeta * omega]],
-        mat![[0.0], [1.0]],
-        mat![[1.0]],
-    )
-    .unwrap()
 }
 
 fn steppers<S: LinearSystem>(sys: &S) -> Vec<Box<dyn CovarianceSolver<S>>> {

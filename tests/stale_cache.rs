@@ -1,19 +1,13 @@
 //! A stepper reused with another system of the same size must not reuse the first system's
 //! cached matrices or factorizations: its result equals that of a fresh stepper, bit for bit.
 
+mod common;
+
+use common::oscillator;
 use faer::{Col, Mat, MatMut, mat};
 use randvib::covariance::{CovarianceSolver, CrankNicolson, Exponential, ThetaMethod};
 use randvib::mean::{ExponentialMean, MeanSolver, Trapezoidal};
 use randvib::{FnSystem, LinearSystem, StateSpace};
-
-fn oscillator(omega: f64, zeta: f64) -> StateSpace {
-    StateSpace::new(
-        mat![[0.0, 1.0], [-omega * omega, -2.0 * zeta * omega]],
-        mat![[0.0], [1.0]],
-        mat![[1.0]],
-    )
-    .unwrap()
-}
 
 fn run<S: LinearSystem + ?Sized, C: CovarianceSolver<S>>(
     solver: &mut C,

@@ -10,7 +10,6 @@
 //! variance or a 2×2 minor going negative. A full eigenvalue test of the initial covariance is
 //! done once by [`propagate`](crate::covariance::propagate).
 
-use crate::check::SYMMETRY_RTOL;
 use crate::error::{Error, Result};
 use faer::MatRef;
 
@@ -60,33 +59,10 @@ pub(crate) fn first_violation(k: MatRef<'_, f64>) -> Option<(&'static str, usize
     None
 }
 
-/// Validates a covariance handed to a step: symmetric to [`SYMMETRY_RTOL`] of its largest
-/// entry, and the two positivity conditions. Entries must already be known finite.
+/// Validates a covariance handed to a step: symmetric to round-off (as the driver checks
+/// `K(0)`), and the two positivity conditions.
 pub(crate) fn check_input(what: &'static str, k: MatRef<'_, f64>) -> Result<()> {
-    let n = k.nrows();
-    let mut scale = 0.0f64;
-    for j in 0..n {
-        for i in 0..n {
-            scale = scale.max(k[(i, j)].abs());
-        }
-    }
-    let mut worst = (0, 0, 0.0f64);
-    for j in 0..n {
-        for i in j + 1..n {
-            let diff = (k[(i, j)] - k[(j, i)]).abs();
-            if diff > worst.2 {
-                worst = (i, j, diff);
-            }
-        }
-    }
-    if worst.2 > SYMMETRY_RTOL * scale {
-        return Err(Error::NotSymmetric {
-            what,
-            row: worst.0,
-            col: worst.1,
-            difference: worst.2,
-        });
-    }
+    crate::check::symmetric(what, k)?;
     match first_violation(k) {
         Some((violation, row, col, excess)) => Err(Error::NotCovariance {
             what,

@@ -100,6 +100,16 @@ pub fn fro(a: faer::MatRef<'_, f64>) -> f64 {
     s
 }
 
+/// `x'' + 2ζω x' + ω² x = w` with unit noise intensity, `E[w(t)w(s)] = δ(t−s)`, state `[x, x']`.
+pub fn oscillator(omega: f64, zeta: f64) -> StateSpace {
+    StateSpace::new(
+        mat![[0.0, 1.0], [-omega * omega, -2.0 * zeta * omega]],
+        mat![[0.0], [1.0]],
+        mat![[1.0]],
+    )
+    .unwrap()
+}
+
 /// SDOF oscillator `x'' + 2ζω x' + ω² x = w`, `E[w(t)w(s)] = 2π S0 δ(t−s)`, state `[x, x']`.
 pub struct Sdof {
     pub omega: f64,
