@@ -146,6 +146,35 @@ pub(crate) fn max_abs(m: MatRef<'_, f64>) -> f64 {
     s
 }
 
+/// The pair `(i, j)`, `i > j`, of a square `m` with the largest `|m_ij − m_ji|`, and that
+/// difference (`(0, 0, 0)` for a symmetric matrix). Contiguous columns are read as slices.
+pub(crate) fn worst_asymmetry(m: MatRef<'_, f64>) -> (usize, usize, f64) {
+    let n = m.nrows();
+    let mut worst = (0usize, 0usize, 0.0f64);
+    if let Some(c) = m.try_as_col_major() {
+        let col = |j: usize| c.col(j).as_slice();
+        for j in 0..n {
+            let cj = col(j);
+            for i in (j + 1)..n {
+                let d = (cj[i] - col(i)[j]).abs();
+                if d > worst.2 {
+                    worst = (i, j, d);
+                }
+            }
+        }
+        return worst;
+    }
+    for j in 0..n {
+        for i in (j + 1)..n {
+            let d = (m[(i, j)] - m[(j, i)]).abs();
+            if d > worst.2 {
+                worst = (i, j, d);
+            }
+        }
+    }
+    worst
+}
+
 /// `m` must be square, finite and symmetric to `SYMMETRY_RTOL` relative to its largest entry.
 pub(crate) fn symmetric(what: &'static str, m: MatRef<'_, f64>) -> Result<()> {
     shape(what, m, m.nrows(), m.nrows())?;
@@ -158,15 +187,7 @@ pub(crate) fn symmetric(what: &'static str, m: MatRef<'_, f64>) -> Result<()> {
     }
     finite_mat(what, m)?;
     let scale = max_abs(m);
-    let mut worst = (0usize, 0usize, 0.0f64);
-    for j in 0..m.ncols() {
-        for i in (j + 1)..m.nrows() {
-            let d = (m[(i, j)] - m[(j, i)]).abs();
-            if d > worst.2 {
-                worst = (i, j, d);
-            }
-        }
-    }
+    let worst = worst_asymmetry(m);
     if worst.2 > SYMMETRY_RTOL * scale {
         return Err(Error::NotSymmetric {
             what,

@@ -58,7 +58,11 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for Exponential {
     fn step(&mut self, system: &S, t: f64, h: f64, k: MatMut<'_, f64>) -> Result<()> {
         check_system(system, self.n, self.mid.noise_dim())?;
         check_step_args(self.n, t, h, k.as_ref(), &mut self.current)?;
-        guard::check_input("covariance K on entry to the step", k.as_ref())?;
+        guard::check_input(
+            "covariance K on entry to the step",
+            k.as_ref(),
+            &self.current,
+        )?;
         if system.is_time_invariant() != self.time_invariant {
             self.time_invariant = system.is_time_invariant();
             self.cached_h = None;
@@ -85,7 +89,7 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for Exponential {
             self.disc.qd(),
         );
         // Positive by construction up to round-off; checked like every stepper's result.
-        guard::check_output("exponential", t, h, self.next.as_ref())?;
+        guard::check_output("exponential", t, h, &self.next)?;
         if let Some((row, col, value)) = kernels::store_checked(k, &self.next) {
             return Err(Error::NonFinite {
                 what: "covariance K after an exponential step",

@@ -10,47 +10,44 @@
 //! variance or a 2×2 minor going negative. A full eigenvalue test of the initial covariance is
 //! done once by [`propagate`](crate::covariance::propagate).
 
+use crate::check::{SYMMETRY_RTOL, worst_asymmetry};
 use crate::error::{Error, Result};
-use faer::MatRef;
+use faer::{Mat, MatRef};
 
 /// Round-off allowance `ε` of the checks, relative to the largest variance.
 pub(crate) const SLACK: f64 = 1e-12;
 
 /// The first violation of the two necessary conditions: `(violation, row, col, excess)`.
-/// `k` is read from its lower triangle (the steppers' workspaces are exactly symmetric).
-pub(crate) fn first_violation(k: MatRef<'_, f64>) -> Option<(&'static str, usize, usize, f64)> {
+/// `k` is an exactly symmetric workspace; its lower triangle is read.
+pub(crate) fn first_violation(k: &Mat<f64>) -> Option<(&'static str, usize, usize, f64)> {
     let n = k.nrows();
     let mut d = 0.0f64;
     for i in 0..n {
-        d = d.max(k[(i, i)]);
+        d = d.max(k.col_as_slice(i)[i]);
     }
     if d == 0.0 {
-        // All variances zero or negative: any negative one is a violation of any size.
-        for i in 0..n {
-            if k[(i, i)] < 0.0 {
-                return Some(("negative variance", i, i, f64::INFINITY));
-            }
-        }
+        // No positive variance: any negative variance or non-zero covariance is a violation.
         for j in 0..n {
-            for i in j + 1..n {
-                if k[(i, j)] != 0.0 {
-                    return Some(("correlation beyond ±1", i, j, f64::INFINITY));
-                }
+            let cj = k.col_as_slice(j);
+            if cj[j] < 0.0 {
+                return Some(("negative variance", j, j, f64::INFINITY));
+            }
+            if let Some(i) = (j + 1..n).find(|&i| cj[i] != 0.0) {
+                return Some(("correlation beyond ±1", i, j, f64::INFINITY));
             }
         }
         return None;
     }
     let tol = SLACK * d;
-    for i in 0..n {
-        if k[(i, i)] < -tol {
-            return Some(("negative variance", i, i, -k[(i, i)] / d));
-        }
-    }
     for j in 0..n {
-        let kjj = k[(j, j)].max(0.0) + tol;
+        let cj = k.col_as_slice(j);
+        if cj[j] < -tol {
+            return Some(("negative variance", j, j, -cj[j] / d));
+        }
+        let kjj = cj[j].max(0.0) + tol;
         for i in j + 1..n {
-            let kij = k[(i, j)];
-            let bound = (k[(i, i)].max(0.0) + tol) * kjj;
+            let kij = cj[i];
+            let bound = (k.col_as_slice(i)[i].max(0.0) + tol) * kjj;
             if kij * kij > bound {
                 return Some(("correlation beyond ±1", i, j, (kij * kij - bound) / (d * d)));
             }
@@ -59,11 +56,34 @@ pub(crate) fn first_violation(k: MatRef<'_, f64>) -> Option<(&'static str, usize
     None
 }
 
-/// Validates a covariance handed to a step: symmetric to round-off (as the driver checks
-/// `K(0)`), and the two positivity conditions.
-pub(crate) fn check_input(what: &'static str, k: MatRef<'_, f64>) -> Result<()> {
-    crate::check::symmetric(what, k)?;
-    match first_violation(k) {
+/// Validates a covariance handed to a step: the caller's `raw` matrix symmetric to round-off
+/// (as the driver checks `K(0)`), and the two positivity conditions on its symmetrized,
+/// finite copy `loaded`.
+pub(crate) fn check_input(
+    what: &'static str,
+    raw: MatRef<'_, f64>,
+    loaded: &Mat<f64>,
+) -> Result<()> {
+    let (row, col, difference) = worst_asymmetry(raw);
+    if difference > 0.0 {
+        let mut scale = 0.0f64;
+        for j in 0..loaded.ncols() {
+            for &v in loaded.col_as_slice(j) {
+                scale = scale.max(v.abs());
+            }
+        }
+        // `loaded` holds the averages; the caller's entries differ from them by half the
+        // asymmetry at most.
+        if difference > SYMMETRY_RTOL * (scale + 0.5 * difference) {
+            return Err(Error::NotSymmetric {
+                what,
+                row,
+                col,
+                difference,
+            });
+        }
+    }
+    match first_violation(loaded) {
         Some((violation, row, col, excess)) => Err(Error::NotCovariance {
             what,
             violation,
@@ -76,7 +96,7 @@ pub(crate) fn check_input(what: &'static str, k: MatRef<'_, f64>) -> Result<()> 
 }
 
 /// Checks a step's result; a violation is [`Error::LostPositivity`] naming the step.
-pub(crate) fn check_output(scheme: &'static str, t: f64, h: f64, k: MatRef<'_, f64>) -> Result<()> {
+pub(crate) fn check_output(scheme: &'static str, t: f64, h: f64, k: &Mat<f64>) -> Result<()> {
     match first_violation(k) {
         Some((violation, row, col, excess)) => Err(Error::LostPositivity {
             scheme,

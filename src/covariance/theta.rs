@@ -156,7 +156,11 @@ impl ThetaMethod {
     ) -> Result<()> {
         check_system(system, self.n, self.start.noise_dim())?;
         check_step_args(self.n, t, h, k.as_ref(), &mut self.current)?;
-        guard::check_input("covariance K on entry to the step", k.as_ref())?;
+        guard::check_input(
+            "covariance K on entry to the step",
+            k.as_ref(),
+            &self.current,
+        )?;
         let theta = self.theta;
         // Caches are keyed on the system actually passed: a time-invariant cache is checked
         // against a fresh read of A, B, W; a time-varying start is reused only for the same
@@ -228,7 +232,7 @@ impl ThetaMethod {
             }
             self.lyap.solve_rhs(self.rhs.as_ref(), self.next.as_mut())?;
         }
-        guard::check_output(scheme_name(theta), t, h, self.next.as_ref())?;
+        guard::check_output(scheme_name(theta), t, h, &self.next)?;
         if solved {
             // The Stein path has checked every entry of K₁ for finiteness.
             let mut k = k;
