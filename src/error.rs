@@ -232,6 +232,20 @@ pub enum Error {
         /// What is wrong and how to fix it.
         problem: &'static str,
     },
+
+    /// A result that double precision cannot resolve: its relative condition number is
+    /// about `1/ε` or more, so not even its leading digit would be reliable.
+    #[error(
+        "{what} cannot be computed in double precision: its relative condition number is about {condition:e} (beyond 1/ε ≈ 4.5e15); {hint}"
+    )]
+    IllConditioned {
+        /// Which computation.
+        what: &'static str,
+        /// Estimated relative condition number.
+        condition: f64,
+        /// How to avoid it.
+        hint: &'static str,
+    },
 }
 
 /// The defined names as an [`Error::UnknownName`] lists them: comma-separated, or `"none"`.

@@ -19,17 +19,15 @@ pub fn stationary_covariance<S: LinearSystem + ?Sized>(system: &S, t: f64) -> Re
     crate::check::finite("time t", t)?;
     let mut m = SystemMatrices::for_system(system)?;
     m.evaluate(system, t)?;
-    let eig = m.a.eigenvalues().map_err(|_| Error::NoConvergence {
-        what: "eigenvalues of A(t)",
-        iterations: 0,
-        hint: "A(t) may contain extreme values; rescale the model",
-    })?;
-    for z in &eig {
-        if z.re >= 0.0 {
+    // Eigenvalues of the balanced A (scale-invariant: a stable A with entries of 1e−300 is
+    // stable).
+    let (re, im) = crate::linalg::balance::balanced_eigenvalues("drift A(t)", m.a.as_ref())?;
+    for (&re, &im) in re.iter().zip(&im) {
+        if re.is_nan() || re >= 0.0 {
             return Err(Error::Unstable {
                 what: "drift A(t)",
-                re: z.re,
-                im: z.im,
+                re,
+                im,
             });
         }
     }

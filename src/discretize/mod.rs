@@ -289,7 +289,7 @@ impl Discretization {
                 } else {
                     0
                 };
-                s += ell(13, -(s as f64));
+                s = s.saturating_add(ell(13, -(s as f64)));
                 idx = 4;
             }
         }
@@ -605,6 +605,9 @@ fn ell_vl<const N: usize>(
         // Too large for the stack buffers: skip the safeguard (the d_p bound still holds).
         return 0;
     }
+    // log₂ of the normalizations: the power is kept at unit size so that it cannot overflow
+    // for large ‖M‖ (‖M‖^{27} overflows from ‖M‖ ≈ 2.6e11 on).
+    let mut log2_norm = 0.0f64;
     for _ in 0..p {
         // [w1 | w2] = [v1 | v2] |M|: w1 = v1 |X|, w2 = v1 |Q̃| + v2 |Xᵀ|.
         for j in 0..n {
@@ -616,10 +619,16 @@ fn ell_vl<const N: usize>(
             w1[j] = a;
             w1[n + j] = b;
         }
-        v1[..2 * n].copy_from_slice(&w1[..2 * n]);
+        let big = w1[..2 * n].iter().fold(0.0f64, |acc, &v| acc.max(v));
+        if big == 0.0 || !big.is_finite() {
+            return 0;
+        }
+        log2_norm += big.log2();
+        for (v, w) in v1[..2 * n].iter_mut().zip(&w1[..2 * n]) {
+            *v = w / big;
+        }
     }
-    let pow_norm = v1[..2 * n].iter().fold(0.0f64, |acc, &v| acc.max(v));
-    if pow_norm == 0.0 || norm_m == 0.0 {
+    if norm_m == 0.0 {
         return 0;
     }
     // 1/|c_{2m+1}| = C(2m, m) (2m+1)!.
@@ -630,7 +639,12 @@ fn ell_vl<const N: usize>(
     for k in 1..=p {
         inv_c *= k as f64;
     }
-    let log2_alpha = pow_norm.log2() - norm_m.log2() - inv_c.log2() + 2.0 * m as f64 * log2_scale;
+    let log2_alpha = log2_norm - norm_m.log2() - inv_c.log2() + 2.0 * m as f64 * log2_scale;
     let value = ((log2_alpha + 53.0) / (2.0 * m as f64)).ceil();
-    if value > 0.0 { value as u32 } else { 0 }
+    // Bounded (the caller rejects more than 1100 squarings); `as` saturates a NaN to 0.
+    if value > 0.0 {
+        value.min(4096.0) as u32
+    } else {
+        0
+    }
 }

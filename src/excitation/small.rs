@@ -125,23 +125,79 @@ pub(crate) fn transfer(f: MatRef<'_, f64>, g: &[f64], h: &[f64], omega: f64) -> 
 }
 
 /// `f` must be asymptotically stable: every eigenvalue in the open left half-plane.
+///
+/// The eigenvalues are computed on the balanced, normalized `f` (exact power-of-two
+/// scalings), so the test is invariant under scaling and diagonal similarity. An eigenvalue
+/// that is indistinguishable from zero relative to `‖f‖` (`|λ| ≤ 1e3 ε ‖f̂‖_F`, the
+/// Lyapunov solver's singularity threshold; a backward-stable iteration may return it as
+/// exactly `0`) is decided on `f⁻¹` instead, where it is among the largest
+/// (`Re(1/λ) = Re(λ)/|λ|²` has the sign of `Re λ`): a companion matrix of `1 + s + 1e−300 s²`
+/// (roots `−1` and about `−1e300`) is stable. A singular `f`, or an eigenvalue small on both
+/// sides, is unstable (reported with the computed value). Whether the stationary variance is
+/// then determined to working precision is for the Lyapunov solver to say
+/// ([`crate::lyapunov::Lyapunov::solve_with_info`]).
 pub(crate) fn require_stable(what: &'static str, f: MatRef<'_, f64>) -> Result<()> {
-    let eig = f
-        .to_owned()
-        .eigenvalues()
-        .map_err(|_| Error::NoConvergence {
+    let no_conv = |e: Error| match e {
+        Error::NoConvergence { iterations, .. } => Error::NoConvergence {
             what: "eigenvalues of the shaping filter matrix",
-            iterations: 0,
+            iterations,
             hint: "the matrix may contain extreme values; rescale it",
-        })?;
-    for e in eig {
-        if e.re.is_nan() || e.re >= 0.0 {
-            return Err(Error::Unstable {
-                what,
-                re: e.re,
-                im: e.im,
-            });
+        },
+        other => other,
+    };
+    let (re, im) = crate::linalg::balance::balanced_eigenvalues(what, f).map_err(no_conv)?;
+    let tol = crate::lyapunov::SINGULAR_RTOL * balanced_norm(f);
+    let mut ambiguous = None;
+    let mut n_small = 0usize;
+    for (&re, &im) in re.iter().zip(&im) {
+        if re.is_nan() {
+            return Err(Error::Unstable { what, re, im });
+        }
+        if re.hypot(im) <= tol {
+            n_small += 1;
+            ambiguous = Some((re, im));
+        } else if re >= 0.0 {
+            return Err(Error::Unstable { what, re, im });
         }
     }
-    Ok(())
+    let Some((re0, im0)) = ambiguous else {
+        return Ok(());
+    };
+    let unstable = Err(Error::Unstable {
+        what,
+        re: re0,
+        im: im0,
+    });
+    use faer::linalg::solvers::DenseSolveCore;
+    let inv = f.to_owned().partial_piv_lu().inverse();
+    if !inv.col_iter().all(|c| c.iter().all(|v| v.is_finite())) {
+        return unstable;
+    }
+    let (rei, imi) =
+        crate::linalg::balance::balanced_eigenvalues(what, inv.as_ref()).map_err(no_conv)?;
+    let tol_inv = crate::lyapunov::SINGULAR_RTOL * balanced_norm(inv.as_ref());
+    let mut n_large = 0usize;
+    for (&re, &im) in rei.iter().zip(&imi) {
+        if re.hypot(im) > tol_inv {
+            if re.is_nan() || re >= 0.0 {
+                return unstable;
+            }
+            n_large += 1;
+        }
+    }
+    if n_large < n_small { unstable } else { Ok(()) }
+}
+
+/// Frobenius norm of the balanced `f` (the scale the eigenvalues are accurate to).
+fn balanced_norm(f: MatRef<'_, f64>) -> f64 {
+    let n = f.nrows();
+    let mut t: Vec<f64> = (0..n * n).map(|k| f[(k % n, k / n)]).collect();
+    let mut e = vec![0i32; n];
+    crate::linalg::balance::balance(&mut t, n, &mut e);
+    let big = t.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+    if big == 0.0 {
+        return 0.0;
+    }
+    let ss: f64 = t.iter().map(|v| (v / big) * (v / big)).sum();
+    big * ss.sqrt()
 }

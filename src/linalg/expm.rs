@@ -154,6 +154,10 @@ pub struct Expm {
     perm: Vec<usize>,
 }
 
+/// Largest `‖A‖₁` [`Expm::compute`] accepts: `2^52 = 1/ε`, where the relative condition
+/// number of `e^A` (at least `‖A‖`) leaves no correct digit.
+pub const EXPM_MAX_NORM: f64 = 4_503_599_627_370_496.0;
+
 /// Number of `n × n` buffers [`Expm`] uses.
 const EXPM_BUFFERS: usize = 9;
 
@@ -177,7 +181,8 @@ impl Expm {
     /// # Errors
     /// [`Error::DimensionMismatch`] if `a` or `out` is not `n × n`;
     /// [`Error::NonFinite`] if `a` has a NaN or infinite entry, or if the result overflows;
-    /// [`Error::Singular`] if the Padé denominator cannot be factored.
+    /// [`Error::IllConditioned`] if `‖a‖₁ >` [`EXPM_MAX_NORM`] (no digit of `e^a` would be
+    /// reliable); [`Error::Singular`] if the Padé denominator cannot be factored.
     pub fn compute(&mut self, a: MatRef<'_, f64>, out: MatMut<'_, f64>) -> Result<()> {
         let n = self.n;
         crate::check::shape("matrix exponential argument", a, n, n)?;
@@ -213,6 +218,31 @@ impl Expm {
                 row: 0,
                 col: 0,
                 value: norm,
+            });
+        }
+        // The relative condition number of e^A is at least ‖A‖ (Van Loan 1977; equal for
+        // normal A): beyond 1/ε no digit of the result is determined (e^A of a rotation
+        // generator of norm 1e20 is a rotation by 1e20 rad, whose angle double precision
+        // cannot represent), and scaling and squaring would return noise or zeros.
+        if norm > EXPM_MAX_NORM {
+            // The mean eigenvalue trace/n bounds the spectral abscissa from below: beyond
+            // ln(f64::MAX) the result certainly overflows, which is the more useful report.
+            let mut trace = 0.0;
+            for i in 0..n {
+                trace += x[i + i * n] / n as f64;
+            }
+            if trace > f64::MAX.ln() {
+                return Err(Error::NonFinite {
+                    what: "matrix exponential (overflow: the argument's eigenvalues are too large)",
+                    row: 0,
+                    col: 0,
+                    value: f64::INFINITY,
+                });
+            }
+            return Err(Error::IllConditioned {
+                what: "matrix exponential e^A",
+                condition: norm,
+                hint: "its 1-norm exceeds 2^52; e^{A t} for a large t is better taken as a product of exponentials of smaller steps, or A rescaled",
             });
         }
         let (idx, s) = select_degree(norm);

@@ -7,6 +7,7 @@
 //!   Bartels–Stewart solvers in [`crate::lyapunov`].
 //! - [`expm`]: the matrix exponential.
 
+pub(crate) mod balance;
 pub mod expm;
 mod schur;
 pub(crate) mod small;

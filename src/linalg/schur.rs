@@ -3,6 +3,7 @@
 
 use crate::check;
 use crate::error::{Error, Result};
+use crate::linalg::balance::{max_exponent, scale_all};
 use crate::linalg::small::{load_checked, norm2, pythag, simd};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::evd::hessenberg::{hessenberg_in_place, hessenberg_in_place_scratch};
@@ -24,6 +25,11 @@ const EXCEPTIONAL_DIAG: f64 = 0.75;
 const EXCEPTIONAL_OFF: f64 = -0.4375;
 /// Iteration budget per eigenvalue (times `max(10, n)`).
 const ITERATIONS_PER_EIGENVALUE: usize = 30;
+/// A matrix whose largest entry lies outside `[2^-SCALE_EXP, 2^SCALE_EXP]` is scaled by a
+/// power of two to largest entry in `[1, 2)` before the QR iteration (and `T` and the
+/// eigenvalues scaled back): the iteration's deflation test has an absolute floor near
+/// `1e−292`, and its shift computations square entries.
+const SCALE_EXP: i32 = 330;
 
 /// Real Schur decomposition `A = Q T Qᵀ` of a real square matrix.
 ///
@@ -35,7 +41,9 @@ const ITERATIONS_PER_EIGENVALUE: usize = 30;
 /// The algorithm is Householder reduction to upper Hessenberg form followed by the Francis
 /// implicit double-shift QR iteration with the conservative (Ahues–Tisseur) deflation test,
 /// exceptional shifts after 10 and 20 iterations without deflation, and a standardizing
-/// rotation for every 2×2 block; `Q` accumulates every transformation.
+/// rotation for every 2×2 block; `Q` accumulates every transformation. A matrix with
+/// entries far from unit size (largest entry beyond `2^{±330}`) is scaled by a power of two
+/// first, so the decomposition is backward stable across the whole floating-point range.
 ///
 /// The struct is a workspace for one dimension `n`: [`RealSchur::new`] allocates everything,
 /// [`RealSchur::compute`] allocates nothing and may be called repeatedly.
@@ -128,13 +136,38 @@ impl RealSchur {
 
     /// Copies `a` into `T` after validating it.
     pub(crate) fn load(&mut self, a: MatRef<'_, f64>) -> Result<()> {
+        self.load_named("matrix to decompose (A)", a)
+    }
+
+    /// [`RealSchur::load`] naming the argument `what` in its errors.
+    pub(crate) fn load_named(&mut self, what: &'static str, a: MatRef<'_, f64>) -> Result<()> {
         let n = self.n;
-        check::shape("matrix to decompose (A)", a, n, n)?;
-        load_checked("matrix to decompose (A)", a, 1.0, &mut self.t)
+        check::shape(what, a, n, n)?;
+        load_checked(what, a, 1.0, &mut self.t)
+    }
+
+    /// The matrix held in `T` (before [`RealSchur::compute_loaded`]: the loaded matrix).
+    pub(crate) fn t_mut(&mut self) -> &mut [f64] {
+        &mut self.t
     }
 
     /// Decomposes the matrix already held in `T` (with `Q` if `want_q`).
     pub(crate) fn compute_loaded(&mut self, want_q: bool) -> Result<()> {
+        let shift = match max_exponent(&self.t) {
+            Some(k) if !(-SCALE_EXP..=SCALE_EXP).contains(&k) => k,
+            _ => 0,
+        };
+        scale_all(&mut self.t, -shift);
+        let result = self.decompose(want_q);
+        if shift != 0 {
+            scale_all(&mut self.t, shift);
+            scale_all(&mut self.wr, shift);
+            scale_all(&mut self.wi, shift);
+        }
+        result
+    }
+
+    fn decompose(&mut self, want_q: bool) -> Result<()> {
         let n = self.n;
         if let Some(b) = self.blocked.as_mut() {
             let stack = MemStack::new(&mut b.mem);
@@ -357,8 +390,18 @@ pub(crate) fn standardize_2x2(
         if z >= 4.0 * eps {
             // Real eigenvalues.
             z = p + (scale.sqrt() * z.sqrt()).copysign(p);
+            let det = a * d - bcmax * bcmis;
             a = d + z;
             d -= (bcmax / z) * bcmis;
+            // The eigenvalue of smaller modulus from the product of both (the sum above
+            // cancels for a graded block, e.g. roots −1 and −1e300 of a companion matrix):
+            // relative accuracy where the determinant has it, the same absolute error
+            // otherwise.
+            if a.abs() < d.abs() {
+                a = det / d;
+            } else if d.abs() < a.abs() {
+                d = det / a;
+            }
             let tau = pythag(c, z);
             cs = z / tau;
             sn = c / tau;

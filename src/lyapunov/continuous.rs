@@ -1,12 +1,17 @@
 //! The continuous Lyapunov equation $$ A X + X A^\mathsf T + Q = 0 $$ ([`Lyapunov`],
 //! [`lyap`]): the direct path for small `n` and Bartels–Stewart above.
 
+use super::balanced::{into_balanced, out_of_balanced};
 use super::direct::Direct;
 use super::triangular::{block_starts, lyapunov_tri};
-use super::{DIRECT_AUTO_MAX, DIRECT_MAX, DIRECT_PIVOT_TRIGGER, check_pairs, diagnose, frobenius};
+use super::{
+    DIRECT_AUTO_MAX, DIRECT_MAX, DIRECT_PIVOT_TRIGGER, balance_normalize, check_pairs, diagnose,
+    frobenius,
+};
 use crate::check;
 use crate::error::{Error, Result};
 use crate::linalg::RealSchur;
+use crate::linalg::balance::ldexp;
 use crate::linalg::small::{Op, load_checked, matmul, max_abs, store_checked};
 use faer::{Mat, MatMut, MatRef};
 
@@ -29,6 +34,14 @@ struct LyapSchur {
     blocks: Vec<usize>,
     nb: usize,
     smin: f64,
+    /// Balancing exponents: `A = 2^α D Â D⁻¹`, `D = diag(2^{e_i})`.
+    e: Vec<i32>,
+    /// The normalizing exponent `α`.
+    alpha: i32,
+    /// Whether the balancing changed `A` (some `e_i ≠ 0`).
+    balanced: bool,
+    /// The balanced, normalized `Â` (for [`Lyapunov::solve_with_info`]).
+    a_hat: Vec<f64>,
 }
 
 #[derive(Clone, Debug)]
@@ -68,6 +81,8 @@ pub struct Lyapunov {
     norm_a: f64,
     /// Direct path: a small Schur workspace for the singularity diagnosis.
     diag: Option<RealSchur>,
+    /// Direct path: balancing exponents of the diagnosis.
+    ex: Vec<i32>,
     w1: Vec<f64>,
     w2: Vec<f64>,
 }
@@ -110,10 +125,15 @@ impl Lyapunov {
                 blocks: vec![0; n + 1],
                 nb: 0,
                 smin: 0.0,
+                e: vec![0; n],
+                alpha: 0,
+                balanced: false,
+                a_hat: vec![0.0; n * n],
             }))
         };
         Self {
             n,
+            ex: vec![0; n],
             diag: direct.then(|| RealSchur::new(n)),
             path,
             factored: false,
@@ -153,14 +173,20 @@ impl Lyapunov {
                 let info = d.factor();
                 if info.pivot_below(DIRECT_PIVOT_TRIGGER) {
                     let a = MatRef::from_column_major_slice(d.a(), n, n);
-                    diagnose(WHAT_LYAP, self.diag.as_mut(), a, info.min_pivot == 0.0)?;
+                    let force = info.min_pivot == 0.0;
+                    diagnose(WHAT_LYAP, self.diag.as_mut(), &mut self.ex, a, force)?;
                 }
             }
             Path::Schur(s) => {
-                s.schur.compute(a)?;
+                // Balance and normalize (exact), then decompose Â = 2^{−α} D⁻¹ A D.
+                s.schur.load_named("A of the Lyapunov equation", a)?;
+                (s.balanced, s.alpha) = balance_normalize(s.schur.t_mut(), n, &mut s.e);
+                s.a_hat.copy_from_slice(s.schur.t_slice());
+                s.schur.compute_loaded(true)?;
                 self.norm_a = frobenius(s.schur.t_slice());
                 let (wr, wi) = (s.schur.wr_slice(), s.schur.wi_slice());
-                check_pairs(WHAT_LYAP, (wr, wi), (wr, wi), 2.0 * self.norm_a, false)?;
+                let norms = 2.0 * self.norm_a;
+                check_pairs(WHAT_LYAP, (wr, wi), (wr, wi), norms, false, s.alpha)?;
                 s.nb = block_starts(s.schur.t_slice(), n, &mut s.blocks);
                 s.smin = (f64::EPSILON * max_abs(s.schur.t_slice())).max(f64::MIN_POSITIVE);
             }
@@ -179,6 +205,104 @@ impl Lyapunov {
     /// only) if a non-symmetric `C` meets a singular skew-symmetric part of the operator.
     pub fn solve(&mut self, c: MatRef<'_, f64>, x: MatMut<'_, f64>) -> Result<()> {
         self.solve_signed(c, -1.0, x)
+    }
+
+    /// [`Lyapunov::solve`] plus conditioning information ([`LyapunovInfo`]): the condition
+    /// estimate, whether balancing applied, the residual and error estimate in balanced
+    /// coordinates, and a reliability flag.
+    ///
+    /// Costs about three more solves and a few matrix products, and allocates `O(n²)`
+    /// workspace (unlike [`Lyapunov::solve`]): meant for a stationary solve, not for every
+    /// step of a stepper.
+    ///
+    /// ```
+    /// use randvib::faer::{Mat, mat};
+    /// use randvib::lyapunov::{Lyapunov, LyapunovMethod};
+    ///
+    /// // Badly scaled but well conditioned after balancing.
+    /// let a = mat![[-0.5, 1e-9], [-3e7, -0.5]];
+    /// let mut lyap = Lyapunov::with_method(2, LyapunovMethod::BartelsStewart)?;
+    /// lyap.factor(a.as_ref())?;
+    /// let mut x = Mat::zeros(2, 2);
+    /// let info = lyap.solve_with_info(mat![[1.0, 1.0], [1.0, 1.0]].as_ref(), x.as_mut())?;
+    /// assert!(info.balanced && info.reliable);
+    /// assert!((x[(1, 1)] / 1.6071428035714295e15 - 1.0).abs() < 1e-12);
+    /// # Ok::<(), randvib::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// As [`Lyapunov::solve`]. An untrustworthy answer is not an error: it is flagged by
+    /// [`LyapunovInfo::reliable`].
+    pub fn solve_with_info(
+        &mut self,
+        c: MatRef<'_, f64>,
+        mut x: MatMut<'_, f64>,
+    ) -> Result<LyapunovInfo> {
+        self.solve(c, x.as_mut())?;
+        let n = self.n;
+        // The balanced, normalized Â with its exponents.
+        let (a_hat, e, balanced, alpha) = match &self.path {
+            Path::Schur(s) => (s.a_hat.clone(), s.e.clone(), s.balanced, s.alpha),
+            Path::Direct(d) => {
+                let mut t = d.a().to_vec();
+                let mut e = vec![0i32; n];
+                let (b, alpha) = balance_normalize(&mut t, n, &mut e);
+                (t, e, b, alpha)
+            }
+        };
+        let a_hat = Mat::from_fn(n, n, |i, j| a_hat[i + n * j]);
+        let norm_a = 2.0 * frobenius_mat(a_hat.as_ref());
+        // o_ij = −e_i − e_j: Ĉ = C 2^{o − E}, Ẑ = X 2^{o − E + α}.
+        let off = |i: usize, j: usize| -e[i] - e[j];
+        let mut c_hat = Mat::from_fn(n, n, |i, j| c[(i, j)]);
+        let mut w = vec![0.0; n * n];
+        for j in 0..n {
+            for i in 0..n {
+                w[i + n * j] = c_hat[(i, j)];
+            }
+        }
+        let big = into_balanced(&mut w, n, n, &e, &e, -1).unwrap_or(0);
+        for j in 0..n {
+            for i in 0..n {
+                c_hat[(i, j)] = w[i + n * j];
+            }
+        }
+        let z = Mat::from_fn(n, n, |i, j| ldexp(x[(i, j)], off(i, j) - big + alpha));
+        let r = &a_hat * &z + &z * a_hat.transpose() + &c_hat;
+        let (nz, nc) = (frobenius_mat(z.as_ref()), frobenius_mat(c_hat.as_ref()));
+        let denom = norm_a * nz + nc;
+        let residual = if denom > 0.0 {
+            frobenius_mat(r.as_ref()) / denom
+        } else {
+            0.0
+        };
+        // ‖L̂⁻¹‖ from below: the known term, L̂⁻¹(I) and one power step. A probe Ĉ_p is
+        // solved in the user's coordinates as C_p = Ĉ_p 2^{α − o}, giving Ẑ_p = X_p 2^{o}.
+        let mut inv = if nc > 0.0 { nz / nc } else { 0.0 };
+        let mut probe = Mat::<f64>::identity(n, n);
+        let mut xp = Mat::<f64>::zeros(n, n);
+        for _ in 0..2 {
+            let np = frobenius_mat(probe.as_ref());
+            if np == 0.0 || !np.is_finite() {
+                break;
+            }
+            let cp = Mat::from_fn(n, n, |i, j| ldexp(probe[(i, j)] / np, alpha - off(i, j)));
+            if self.solve(cp.as_ref(), xp.as_mut()).is_err() {
+                inv = f64::INFINITY;
+                break;
+            }
+            probe = Mat::from_fn(n, n, |i, j| ldexp(xp[(i, j)], off(i, j)));
+            inv = inv.max(frobenius_mat(probe.as_ref()));
+        }
+        let condition_estimate = norm_a * inv;
+        let error_estimate = condition_estimate * residual.max(f64::EPSILON);
+        Ok(LyapunovInfo {
+            condition_estimate,
+            balanced,
+            residual,
+            error_estimate,
+            reliable: error_estimate <= RELIABLE_ERROR,
+        })
     }
 
     /// Solves `A X + X Aᵀ = R` (the known term on the right, as the θ-method's step equation
@@ -222,8 +346,9 @@ impl Lyapunov {
                         let info = d.factor_skew();
                         if info.pivot_below(DIRECT_PIVOT_TRIGGER) {
                             let a = MatRef::from_column_major_slice(d.a(), n, n);
+                            let force = info.min_pivot == 0.0;
                             if let Err(e) =
-                                diagnose(WHAT_LYAP, self.diag.as_mut(), a, info.min_pivot == 0.0)
+                                diagnose(WHAT_LYAP, self.diag.as_mut(), &mut self.ex, a, force)
                             {
                                 self.factored = false;
                                 return Err(e);
@@ -245,6 +370,12 @@ impl Lyapunov {
                 store_checked("solution X of the Lyapunov equation", w2, x)
             }
             Path::Schur(s) => {
+                // Ĉ = 2^{−E} D⁻¹ C D⁻¹ (exact); a zero C has the zero solution.
+                let Some(big) = into_balanced(w1, n, n, &s.e, &s.e, -1) else {
+                    let mut x = x;
+                    x.fill(0.0);
+                    return Ok(());
+                };
                 let q = s.schur.q_slice();
                 let t = s.schur.t_slice();
                 // C̃ = Qᵀ C Q
@@ -280,10 +411,45 @@ impl Lyapunov {
                         }
                     }
                 }
+                // X = 2^{E−α} D Z D (exact up to over- and underflow; the store checks).
+                out_of_balanced(w1, n, n, &s.e, &s.e, -1, big - s.alpha);
                 store_checked("solution X of the Lyapunov equation", w1, x)
             }
         }
     }
+}
+
+/// Relative error estimate above which [`LyapunovInfo::reliable`] is `false`.
+pub const RELIABLE_ERROR: f64 = 1e-8;
+
+/// Conditioning information returned by [`Lyapunov::solve_with_info`], measured on the
+/// balanced, normalized equation `Â Ẑ + Ẑ Âᵀ + Ĉ = 0` (`A = 2^α D Â D⁻¹`, `X = 2^{E−α} D Ẑ D`
+/// with powers of two; see the module documentation), so every number here is invariant
+/// under diagonal similarity and scaling of the equation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct LyapunovInfo {
+    /// Estimate of the relative condition number `κ = ‖L̂‖ ‖L̂⁻¹‖` of the balanced operator
+    /// `L̂(Z) = Â Z + Z Âᵀ` (Frobenius norms, `‖L̂‖ ≤ 2‖Â‖_F`). `‖L̂⁻¹‖` is estimated from below
+    /// by solves: `L̂⁻¹(I)` (exact for a stable `Â`, whose inverse operator is a positive
+    /// map), one power step from it, and the known term itself; typically within a small
+    /// factor of the true value. `inf` if a probe solve overflows.
+    pub condition_estimate: f64,
+    /// Whether balancing changed `A` (some `D_ii ≠ 1`). The Bartels–Stewart path solves the
+    /// balanced equation; the direct path solves the original one (partial pivoting on its
+    /// Kronecker system copes with the grading), and the information is still measured in
+    /// the balanced coordinates.
+    pub balanced: bool,
+    /// Relative residual `‖Â Ẑ + Ẑ Âᵀ + Ĉ‖_F / (2‖Â‖_F ‖Ẑ‖_F + ‖Ĉ‖_F)` of the returned `X`,
+    /// in the balanced coordinates (where it is meaningful: in the original coordinates a
+    /// badly scaled equation can show a round-off residual with a wrong `X`).
+    pub residual: f64,
+    /// `condition_estimate · max(residual, ε)`: an estimate of the relative error of `Ẑ`
+    /// (the solution in the balanced coordinates).
+    pub error_estimate: f64,
+    /// `false` when `error_estimate >` [`RELIABLE_ERROR`]: fewer than about eight digits of
+    /// the solution can be trusted.
+    pub reliable: bool,
 }
 
 /// Upper triangle of `w` ← symmetric part `(C + Cᵀ)/2`; strict lower triangle ← `−K` with
@@ -328,4 +494,9 @@ pub fn lyap(a: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Result<Mat<f64>> {
     let mut x = Mat::zeros(n, n);
     solver.solve(q, x.as_mut())?;
     Ok(x)
+}
+
+/// Frobenius norm of a view (overflow-safe).
+fn frobenius_mat(a: MatRef<'_, f64>) -> f64 {
+    super::frobenius_of(a)
 }

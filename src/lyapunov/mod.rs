@@ -50,6 +50,7 @@
 //! without a successful `factor`, [`Error::OutOfRange`] for a direct method requested above
 //! its size limit.
 
+mod balanced;
 mod continuous;
 mod direct;
 pub(crate) mod stein;
@@ -58,10 +59,11 @@ mod triangular;
 
 use crate::error::{Error, Result};
 use crate::linalg::RealSchur;
+use crate::linalg::balance::{balance, ldexp, max_exponent, scale_all};
 use crate::linalg::small::{norm2, pythag};
 use faer::MatRef;
 
-pub use continuous::{Lyapunov, LyapunovMethod, lyap};
+pub use continuous::{Lyapunov, LyapunovInfo, LyapunovMethod, RELIABLE_ERROR, lyap};
 pub use sylvester::{Sylvester, sylvester};
 
 /// Relative tolerance of the singularity test: the equation is reported singular when some
@@ -96,22 +98,26 @@ fn closest_pair(wra: &[f64], wia: &[f64], wrb: &[f64], wib: &[f64]) -> ((f64, f6
     best
 }
 
-/// The singularity test shared by every solver.
+/// The singularity test shared by every solver. `a` and `b` are the spectra of the balanced,
+/// normalized matrices (so `norms`, their Frobenius norms, make the test invariant under
+/// diagonal similarity and scaling); the reported eigenvalues are scaled back by `2^shift`
+/// to the user's units.
 fn check_pairs(
     what: &'static str,
     a: (&[f64], &[f64]),
     b: (&[f64], &[f64]),
     norms: f64,
     force: bool,
+    shift: i32,
 ) -> Result<()> {
     let ((lambda_re, lambda_im, mu_re, mu_im), d) = closest_pair(a.0, a.1, b.0, b.1);
     if force || d <= SINGULAR_RTOL * norms {
         return Err(Error::SingularEquation {
             what,
-            lambda_re,
-            lambda_im,
-            mu_re,
-            mu_im,
+            lambda_re: ldexp(lambda_re, shift),
+            lambda_im: ldexp(lambda_im, shift),
+            mu_re: ldexp(mu_re, shift),
+            mu_im: ldexp(mu_im, shift),
         });
     }
     Ok(())
@@ -119,6 +125,37 @@ fn check_pairs(
 
 fn frobenius(a: &[f64]) -> f64 {
     norm2(a)
+}
+
+/// Balances the square matrix in `t` (`n×n`, exponents into `e`) and normalizes its largest
+/// entry to `[1, 2)`; returns the normalizing exponent `α` (`t ← 2^{−α} D⁻¹ A D`).
+fn balance_normalize(t: &mut [f64], n: usize, e: &mut [i32]) -> (bool, i32) {
+    let balanced = balance(t, n, e);
+    let alpha = max_exponent(t).unwrap_or(0);
+    scale_all(t, -alpha);
+    (balanced, alpha)
+}
+
+/// Direct path: the LU met a tiny pivot; decide with the eigenvalues of the balanced `A`
+/// whether the equation is singular by the common criterion (or unconditionally if the
+/// pivot vanished).
+fn diagnose(
+    what: &'static str,
+    schur: Option<&mut RealSchur>,
+    e: &mut [i32],
+    a: MatRef<'_, f64>,
+    force: bool,
+) -> Result<()> {
+    let Some(schur) = schur else {
+        return Ok(());
+    };
+    let n = a.nrows();
+    schur.load(a)?;
+    let (_, alpha) = balance_normalize(schur.t_mut(), n, e);
+    let norm_a = frobenius(schur.t_slice());
+    schur.compute_loaded(false)?;
+    let (wr, wi) = (schur.wr_slice(), schur.wi_slice());
+    check_pairs(what, (wr, wi), (wr, wi), 2.0 * norm_a, force, alpha)
 }
 
 fn frobenius_of(a: MatRef<'_, f64>) -> f64 {
@@ -129,22 +166,4 @@ fn frobenius_of(a: MatRef<'_, f64>) -> f64 {
         }
     }
     s
-}
-
-/// Direct path: the LU met a tiny pivot; decide with the eigenvalues whether the equation is
-/// singular by the common criterion (or unconditionally if the pivot vanished).
-fn diagnose(
-    what: &'static str,
-    schur: Option<&mut RealSchur>,
-    a: MatRef<'_, f64>,
-    force: bool,
-) -> Result<()> {
-    let Some(schur) = schur else {
-        return Ok(());
-    };
-    let norm_a = frobenius_of(a);
-    schur.load(a)?;
-    schur.compute_loaded(false)?;
-    let (wr, wi) = (schur.wr_slice(), schur.wi_slice());
-    check_pairs(what, (wr, wi), (wr, wi), 2.0 * norm_a, force)
 }

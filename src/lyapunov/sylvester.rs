@@ -1,11 +1,13 @@
 //! The Sylvester equation $$ A X + X B + C = 0 $$ ([`Sylvester`], [`sylvester`]) by
 //! Bartels–Stewart.
 
+use super::balanced::{into_balanced, out_of_balanced};
 use super::triangular::{block_starts, sylvester_tri};
 use super::{check_pairs, frobenius};
 use crate::check;
 use crate::error::{Error, Result};
 use crate::linalg::RealSchur;
+use crate::linalg::balance::{balance, max_exponent, scale_all};
 use crate::linalg::small::{Op, load_checked, matmul, max_abs, store_checked};
 use faer::{Mat, MatMut, MatRef};
 
@@ -42,6 +44,11 @@ pub struct Sylvester {
     nba: usize,
     nbb: usize,
     smin: f64,
+    /// Balancing exponents of `A` and `B` (`A = 2^α Dₐ Â Dₐ⁻¹`, `B = 2^α D_b B̂ D_b⁻¹`).
+    ea: Vec<i32>,
+    eb: Vec<i32>,
+    /// The common normalizing exponent `α`.
+    alpha: i32,
     factored: bool,
     w1: Vec<f64>,
     w2: Vec<f64>,
@@ -60,6 +67,9 @@ impl Sylvester {
             nba: 0,
             nbb: 0,
             smin: 0.0,
+            ea: vec![0; m],
+            eb: vec![0; n],
+            alpha: 0,
             factored: false,
             w1: vec![0.0; m * n],
             w2: vec![0.0; m * n],
@@ -82,15 +92,32 @@ impl Sylvester {
         let (m, n) = (self.m, self.n);
         check::shape("A of the Sylvester equation", a, m, m)?;
         check::shape("B of the Sylvester equation", b, n, n)?;
-        self.sa.compute(a)?;
-        self.sb.compute(b)?;
+        self.sa.load_named("A of the Sylvester equation", a)?;
+        self.sb.load_named("B of the Sylvester equation", b)?;
+        // Balance each matrix (its own D), normalize both by one power of two (exact).
+        balance(self.sa.t_mut(), m, &mut self.ea);
+        balance(self.sb.t_mut(), n, &mut self.eb);
+        let alpha = match (
+            max_exponent(self.sa.t_slice()),
+            max_exponent(self.sb.t_slice()),
+        ) {
+            (Some(x), Some(y)) => x.max(y),
+            (Some(x), None) | (None, Some(x)) => x,
+            (None, None) => 0,
+        };
+        scale_all(self.sa.t_mut(), -alpha);
+        scale_all(self.sb.t_mut(), -alpha);
+        self.alpha = alpha;
         let norms = frobenius(self.sa.t_slice()) + frobenius(self.sb.t_slice());
+        self.sa.compute_loaded(true)?;
+        self.sb.compute_loaded(true)?;
         check_pairs(
             WHAT_SYL,
             (self.sa.wr_slice(), self.sa.wi_slice()),
             (self.sb.wr_slice(), self.sb.wi_slice()),
             norms,
             false,
+            alpha,
         )?;
         self.nba = block_starts(self.sa.t_slice(), m, &mut self.ba);
         self.nbb = block_starts(self.sb.t_slice(), n, &mut self.bb);
@@ -118,6 +145,12 @@ impl Sylvester {
             });
         }
         load_checked("C of the Sylvester equation", c, -1.0, &mut self.w1)?;
+        // Ĉ = 2^{−E} Dₐ⁻¹ C D_b (exact); a zero C has the zero solution.
+        let Some(big) = into_balanced(&mut self.w1, m, n, &self.ea, &self.eb, 1) else {
+            let mut x = x;
+            x.fill(0.0);
+            return Ok(());
+        };
         let (qa, qb) = (self.sa.q_slice(), self.sb.q_slice());
         // C̃ = −Qₐᵀ C Q_b (the sign flipped in the load)
         matmul(&mut self.w2, m, n, m, qa, Op::T, &self.w1, Op::N);
@@ -137,6 +170,8 @@ impl Sylvester {
         // X = Qₐ Y Q_bᵀ
         matmul(&mut self.w2, m, n, m, qa, Op::N, &self.w1, Op::N);
         matmul(&mut self.w1, m, n, n, &self.w2, Op::N, qb, Op::T);
+        // X = 2^{E−α} Dₐ Z D_b⁻¹.
+        out_of_balanced(&mut self.w1, m, n, &self.ea, &self.eb, 1, big - self.alpha);
         store_checked("solution X of the Sylvester equation", &self.w1, x)
     }
 }

@@ -32,6 +32,7 @@ pub(crate) fn load_checked(
     let rows = m.nrows();
     for j in 0..m.ncols() {
         for i in 0..rows {
+            // The user's value is reported, before the sign flip.
             dst[i + rows * j] = sign * finite(what, i, j, m[(i, j)])?;
         }
     }
