@@ -132,7 +132,7 @@ fn solve_with(method: LyapunovMethod, a: &Mat<f64>, q: &Mat<f64>) -> Mat<f64> {
 fn badly_scaled_lyapunov_matches_the_refined_reference() {
     let cases = reference_cases();
     assert!(cases.len() >= 20 && cases.iter().any(|c| c.0 == 120));
-    let mut worst: Vec<(usize, f64)> = Vec::new();
+    let mut worst: Vec<(usize, &str, f64)> = Vec::new();
     for (n, seed, xref) in &cases {
         let (a, q) = badly_scaled(*n, *seed);
         let mut errs = vec![
@@ -165,14 +165,14 @@ fn badly_scaled_lyapunov_matches_the_refined_reference() {
                 e < 1e-10,
                 "n = {n}, seed {seed}, {what}: relative error {e:e}"
             );
-            match worst.iter_mut().find(|w| w.0 == *n) {
-                Some(w) => w.1 = w.1.max(e),
-                None => worst.push((*n, e)),
+            match worst.iter_mut().find(|w| w.0 == *n && w.1 == what) {
+                Some(w) => w.2 = w.2.max(e),
+                None => worst.push((*n, what, e)),
             }
         }
     }
-    for (n, e) in worst {
-        println!("n = {n:3}: worst relative error {e:.1e}");
+    for (n, what, e) in worst {
+        println!("n = {n:3}, {what}: worst relative error {e:.1e}");
     }
 }
 

@@ -65,6 +65,33 @@ pub(crate) fn max_exponent(a: &[f64]) -> Option<i32> {
     exponent(m)
 }
 
+/// 2-norm of row `i` of the column-major `n×n` `a` (plain sum of squares when it is safely
+/// in range, a rescaled sum otherwise).
+#[inline]
+fn row_norm(a: &[f64], n: usize, i: usize) -> f64 {
+    let mut ss = 0.0f64;
+    for j in 0..n {
+        let v = a[i + n * j];
+        ss += v * v;
+    }
+    if ss > 1e-290 && ss < 1e290 {
+        return ss.sqrt();
+    }
+    let mut big = 0.0f64;
+    for j in 0..n {
+        big = big.max(a[i + n * j].abs());
+    }
+    if big == 0.0 || !big.is_finite() {
+        return big;
+    }
+    let mut ss = 0.0f64;
+    for j in 0..n {
+        let v = a[i + n * j] / big;
+        ss += v * v;
+    }
+    big * ss.sqrt()
+}
+
 /// Balances the column-major `n×n` matrix `a` in place: on return `a` holds `D⁻¹ A D` with
 /// `D = diag(2^{e_i})`, the exponents in `e`. Returns whether any `e_i ≠ 0`.
 ///
@@ -81,12 +108,8 @@ pub(crate) fn balance(a: &mut [f64], n: usize, e: &mut [i32]) -> bool {
     for _ in 0..MAX_SWEEPS {
         let mut noconv = false;
         for i in 0..n {
-            let col = &a[n * i..n * (i + 1)];
-            let c = crate::linalg::small::norm2(col);
-            let mut r = 0.0f64;
-            for j in 0..n {
-                r = crate::linalg::small::pythag(r, a[i + n * j]);
-            }
+            let c = crate::linalg::small::norm2(&a[n * i..n * (i + 1)]);
+            let r = row_norm(a, n, i);
             if c == 0.0 || r == 0.0 || !c.is_finite() || !r.is_finite() {
                 continue;
             }

@@ -37,11 +37,25 @@
 //! Matrices up to 16×16 are multiplied by the crate's own loops, larger ones by faer's
 //! kernel with `Par::Seq`. Nothing allocates after construction.
 //!
+//! # Balancing and scaling
+//! Before the Schur path, `A` (and `B`) are balanced by a diagonal similarity of powers of two
+//! (the scaling step of LAPACK's `gebal`) and normalized by one power of two:
+//! `A = 2^α D Â D⁻¹`. The known term is moved into the same coordinates and normalized,
+//! `Ĉ = 2^{−E} D⁻¹ C D⁻¹` (Sylvester: `D_A⁻¹ C D_B`), and the solution moved back,
+//! `X = 2^{E−α} D Ẑ D` (Sylvester: `D_A Ẑ D_B⁻¹`). All of it is exact, costs `O(n²)` per
+//! solve, and makes the solvers accurate on badly scaled equations (`D` spanning many
+//! decades) and for entries anywhere between `1e−300` and `1e300`. The direct path solves
+//! the original equation (partial pivoting on its Kronecker system copes with the grading);
+//! its diagnosis balances. [`Lyapunov::solve_with_info`] returns a condition estimate of the
+//! balanced equation and a reliability flag ([`LyapunovInfo`]).
+//!
 //! # Uniqueness
 //! The solution is unique iff no eigenvalue `λ` of `A` and `μ` of `B` (of `Aᵀ` for Lyapunov)
 //! satisfy `λ + μ = 0`. The solvers report [`Error::SingularEquation`] with the offending pair
-//! when `|λ + μ| ≤` [`SINGULAR_RTOL`]` · (‖A‖_F + ‖B‖_F)`. For the direct path the eigenvalues
-//! are only computed when an LU pivot falls below `1e−10` of the largest matrix entry.
+//! (in the user's units) when `|λ + μ| ≤` [`SINGULAR_RTOL`]` · (‖Â‖_F + ‖B̂‖_F)` for the
+//! eigenvalues of the balanced, normalized matrices: the test is invariant under scaling and
+//! diagonal similarity. For the direct path the eigenvalues are only computed when an LU pivot
+//! falls below `1e−10` of the largest matrix entry.
 //!
 //! # Errors
 //! [`Error::DimensionMismatch`] for wrong shapes, [`Error::NonFinite`] for NaN or infinite
@@ -67,7 +81,8 @@ pub use continuous::{Lyapunov, LyapunovInfo, LyapunovMethod, RELIABLE_ERROR, lya
 pub use sylvester::{Sylvester, sylvester};
 
 /// Relative tolerance of the singularity test: the equation is reported singular when some
-/// eigenvalue pair has `|λ + μ| ≤ SINGULAR_RTOL · (‖A‖_F + ‖B‖_F)`.
+/// eigenvalue pair of the balanced, normalized matrices has
+/// `|λ + μ| ≤ SINGULAR_RTOL · (‖Â‖_F + ‖B̂‖_F)`.
 pub const SINGULAR_RTOL: f64 = 1e3 * f64::EPSILON;
 
 /// Largest `n` for which [`LyapunovMethod::Auto`] uses the direct method.
