@@ -16,54 +16,48 @@
 
 use crate::linalg::balance::{exponent, ldexp};
 
-/// Offset `o_ij` of entry `(i, j)`.
-#[inline(always)]
-fn offset(el: &[i32], er: &[i32], sigma: i32, i: usize, j: usize) -> i32 {
-    sigma * er[j] - el[i]
+/// The balancing exponents of one equation: `e^l` (`left`), `e^r` (`right`) and `σ`.
+#[derive(Clone, Copy)]
+pub(super) struct Exponents<'a> {
+    pub(super) left: &'a [i32],
+    pub(super) right: &'a [i32],
+    pub(super) sigma: i32,
 }
 
-/// `w` (`m×n` column-major) ← `Ĉ`; returns `E`, or `None` if `w` is zero.
-pub(super) fn into_balanced(
-    w: &mut [f64],
-    m: usize,
-    n: usize,
-    el: &[i32],
-    er: &[i32],
-    sigma: i32,
-) -> Option<i32> {
-    let mut emax: Option<i32> = None;
-    for j in 0..n {
-        for i in 0..m {
-            if let Some(k) = exponent(w[i + m * j]) {
-                let k = k + offset(el, er, sigma, i, j);
-                emax = Some(emax.map_or(k, |e| e.max(k)));
+impl Exponents<'_> {
+    /// Offset `o_ij` of entry `(i, j)`.
+    #[inline(always)]
+    fn offset(&self, i: usize, j: usize) -> i32 {
+        self.sigma * self.right[j] - self.left[i]
+    }
+
+    /// `w_ij ← w_ij · 2^{dir · o_ij + k}` over the `m×n` column-major `w`.
+    fn shift(&self, w: &mut [f64], m: usize, n: usize, dir: i32, k: i32) {
+        for j in 0..n {
+            for i in 0..m {
+                let v = &mut w[i + m * j];
+                *v = ldexp(*v, dir * self.offset(i, j) + k);
             }
         }
     }
-    let e = emax?;
-    for j in 0..n {
-        for i in 0..m {
-            let v = &mut w[i + m * j];
-            *v = ldexp(*v, offset(el, er, sigma, i, j) - e);
-        }
-    }
-    Some(e)
-}
 
-/// `w` (`m×n`) ← `X` from `Z`, with `k = E − α`.
-pub(super) fn out_of_balanced(
-    w: &mut [f64],
-    m: usize,
-    n: usize,
-    el: &[i32],
-    er: &[i32],
-    sigma: i32,
-    k: i32,
-) {
-    for j in 0..n {
-        for i in 0..m {
-            let v = &mut w[i + m * j];
-            *v = ldexp(*v, k - offset(el, er, sigma, i, j));
-        }
+    /// `w` (`m×n` column-major) ← `Ĉ`; returns `E`, or `None` if `w` is zero.
+    pub(super) fn scale_known_term(&self, w: &mut [f64], m: usize, n: usize) -> Option<i32> {
+        let e = w[..m * n]
+            .chunks_exact(m.max(1))
+            .enumerate()
+            .flat_map(|(j, col)| {
+                col.iter()
+                    .enumerate()
+                    .filter_map(move |(i, &v)| exponent(v).map(|k| k + self.offset(i, j)))
+            })
+            .max()?;
+        self.shift(w, m, n, 1, -e);
+        Some(e)
+    }
+
+    /// `w` (`m×n`) ← `X` from `Z`, with `k = E − α`.
+    pub(super) fn unscale_solution(&self, w: &mut [f64], m: usize, n: usize, k: i32) {
+        self.shift(w, m, n, -1, k);
     }
 }

@@ -1,7 +1,7 @@
 //! The continuous Lyapunov equation $$ A X + X A^\mathsf T + Q = 0 $$ ([`Lyapunov`],
 //! [`lyap`]): the direct path for small `n` and Bartels–Stewart above.
 
-use super::balanced::{into_balanced, out_of_balanced};
+use super::balanced::Exponents;
 use super::direct::Direct;
 use super::triangular::{block_starts, lyapunov_tri};
 use super::{
@@ -261,7 +261,12 @@ impl Lyapunov {
                 w[i + n * j] = c_hat[(i, j)];
             }
         }
-        let big = into_balanced(&mut w, n, n, &e, &e, -1).unwrap_or(0);
+        let ex = Exponents {
+            left: &e,
+            right: &e,
+            sigma: -1,
+        };
+        let big = ex.scale_known_term(&mut w, n, n).unwrap_or(0);
         for j in 0..n {
             for i in 0..n {
                 c_hat[(i, j)] = w[i + n * j];
@@ -371,7 +376,12 @@ impl Lyapunov {
             }
             Path::Schur(s) => {
                 // Ĉ = 2^{−E} D⁻¹ C D⁻¹ (exact); a zero C has the zero solution.
-                let Some(big) = into_balanced(w1, n, n, &s.e, &s.e, -1) else {
+                let ex = Exponents {
+                    left: &s.e,
+                    right: &s.e,
+                    sigma: -1,
+                };
+                let Some(big) = ex.scale_known_term(w1, n, n) else {
                     let mut x = x;
                     x.fill(0.0);
                     return Ok(());
@@ -412,7 +422,7 @@ impl Lyapunov {
                     }
                 }
                 // X = 2^{E−α} D Z D (exact up to over- and underflow; the store checks).
-                out_of_balanced(w1, n, n, &s.e, &s.e, -1, big - s.alpha);
+                ex.unscale_solution(w1, n, n, big - s.alpha);
                 store_checked("solution X of the Lyapunov equation", w1, x)
             }
         }

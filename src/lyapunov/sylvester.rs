@@ -1,7 +1,7 @@
 //! The Sylvester equation $$ A X + X B + C = 0 $$ ([`Sylvester`], [`sylvester`]) by
 //! Bartels–Stewart.
 
-use super::balanced::{into_balanced, out_of_balanced};
+use super::balanced::Exponents;
 use super::triangular::{block_starts, sylvester_tri};
 use super::{check_pairs, frobenius};
 use crate::check;
@@ -146,7 +146,12 @@ impl Sylvester {
         }
         load_checked("C of the Sylvester equation", c, -1.0, &mut self.w1)?;
         // Ĉ = 2^{−E} Dₐ⁻¹ C D_b (exact); a zero C has the zero solution.
-        let Some(big) = into_balanced(&mut self.w1, m, n, &self.ea, &self.eb, 1) else {
+        let ex = Exponents {
+            left: &self.ea,
+            right: &self.eb,
+            sigma: 1,
+        };
+        let Some(big) = ex.scale_known_term(&mut self.w1, m, n) else {
             let mut x = x;
             x.fill(0.0);
             return Ok(());
@@ -171,7 +176,7 @@ impl Sylvester {
         matmul(&mut self.w2, m, n, m, qa, Op::N, &self.w1, Op::N);
         matmul(&mut self.w1, m, n, n, &self.w2, Op::N, qb, Op::T);
         // X = 2^{E−α} Dₐ Z D_b⁻¹.
-        out_of_balanced(&mut self.w1, m, n, &self.ea, &self.eb, 1, big - self.alpha);
+        ex.unscale_solution(&mut self.w1, m, n, big - self.alpha);
         store_checked("solution X of the Sylvester equation", &self.w1, x)
     }
 }
