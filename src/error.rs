@@ -261,23 +261,27 @@ pub enum Error {
         needed: usize,
     },
 
-    /// An eigenvector basis too ill-conditioned for a closed form built on it.
-    #[error(
-        "{what}: the eigenvector matrix of A has condition estimate {condition:e}, too large for the eigen-decomposition closed form (A is defective or nearly so, e.g. a critically damped mode); perturb the damping slightly or evaluate the quantity by quadrature of the PSD"
-    )]
-    IllConditioned {
-        /// Which quantity.
-        what: &'static str,
-        /// Condition estimate of the eigenvector matrix.
-        condition: f64,
-    },
-
     /// Accumulators or histories that cannot be combined because their configuration differs.
     #[error("{what}: {hint}")]
     Incompatible {
         /// What cannot be combined.
         what: &'static str,
         /// What must agree.
+        hint: &'static str,
+    },
+
+    /// A result that double precision cannot resolve reliably: its condition number is too
+    /// large (for the matrix exponential: about `1/ε` or more, so not even its leading digit
+    /// would be reliable; for an eigen-decomposition closed form: a nearly defective matrix).
+    #[error(
+        "{what} cannot be computed reliably in double precision: its condition number is about {condition:e}; {hint}"
+    )]
+    IllConditioned {
+        /// Which computation.
+        what: &'static str,
+        /// Estimated relative condition number.
+        condition: f64,
+        /// How to avoid it.
         hint: &'static str,
     },
 }

@@ -292,6 +292,7 @@ fn lambda1(m: &SystemMatrices, c: &[f64]) -> Result<f64> {
         return Err(Error::IllConditioned {
             what: "λ₁ from the eigen-decomposition of A",
             condition,
+            hint: "A is defective or nearly so (e.g. a critically damped mode); perturb the damping slightly or integrate the output PSD numerically",
         });
     }
     // X = V⁻¹ Q (cols[j] is column j). M = X V⁻* ⇔ V Mᴴ = Xᴴ: solve for the columns of Mᴴ.
