@@ -76,7 +76,7 @@ pub enum Error {
 
     /// A matrix that must be positive semidefinite has a negative eigenvalue.
     #[error(
-        "{what} must be positive semidefinite but has eigenvalue {min_eigenvalue:e}: a covariance or noise intensity cannot have negative variance in any direction"
+        "{what} must be positive semidefinite but has eigenvalue {min_eigenvalue:e}: a covariance or noise intensity cannot have negative variance in any direction; pass a symmetric positive semidefinite matrix (e.g. L Lᵀ, or clip the negative eigenvalues if they are round-off)"
     )]
     NotPositiveSemidefinite {
         /// Which matrix.
@@ -199,7 +199,8 @@ pub enum Error {
         name: String,
     },
 
-    /// A value outside its admissible range.
+    /// A value outside its admissible range (the message names the quantity; its `what`
+    /// carries the remedy where the range alone does not make it plain).
     #[error("{what} = {value} is outside the admissible range [{min}, {max}]")]
     OutOfRange {
         /// Which quantity.
@@ -279,6 +280,61 @@ pub enum Error {
         what: &'static str,
         /// What must agree.
         hint: &'static str,
+    },
+
+    /// An output variance `c K cᵀ` that is NaN, infinite (overflow) or negative beyond
+    /// round-off: the covariance is not positive semidefinite in that output's direction, or
+    /// the output row or the covariance is not finite or too large to square.
+    #[error(
+        "output {output} at t = {t} has variance {variance:e} (c K cᵀ; round-off allows down to −{allowance:e}): a variance must be finite and non-negative; a negative one means the covariance left the positive semidefinite cone (take smaller steps or use the exponential stepper), a NaN or infinite one a non-finite or overflowing K or output row (rescale the outputs' units)"
+    )]
+    InvalidVariance {
+        /// Index of the output (row of the output map).
+        output: usize,
+        /// Time of the observation.
+        t: f64,
+        /// The computed variance (NaN, infinite or negative).
+        variance: f64,
+        /// The round-off allowance below zero that was exceeded.
+        allowance: f64,
+    },
+
+    /// A θ-method step whose implicit equation is singular: two eigenvalues of `A(t + h)` sum
+    /// to (nearly) `1/(θh)`, so `I/2 − θhA` has an eigenvalue pair summing to zero.
+    #[error(
+        "the {scheme} step from t = {t} with h = {h} (θ = {theta}) is singular: two eigenvalues of A(t + h) sum to {eigenvalue_sum:e}, (nearly) 1/(θh) = {critical:e}; take a smaller step (h < 1/(θ·{eigenvalue_sum:e})) or use the exponential stepper"
+    )]
+    SingularStep {
+        /// The stepper's name.
+        scheme: &'static str,
+        /// Start time of the step.
+        t: f64,
+        /// Step size.
+        h: f64,
+        /// The θ parameter.
+        theta: f64,
+        /// Real part of the offending eigenvalue sum `λ + μ` of `A(t + h)`.
+        eigenvalue_sum: f64,
+        /// `1/(θh)`.
+        critical: f64,
+    },
+
+    /// A system matrix evaluated at time `t` has a non-finite entry (a user closure, a speed
+    /// law or a parameter that is not valid at that time).
+    #[error(
+        "{what} at t = {t} has a non-finite entry {value} at ({row}, {col}): the system is not defined at this time; check the parameters and closures (speeds, profiles) the model evaluates at t, or stop the run before it"
+    )]
+    SystemNotFinite {
+        /// Which matrix.
+        what: &'static str,
+        /// Time of the evaluation.
+        t: f64,
+        /// Row of the offending entry.
+        row: usize,
+        /// Column of the offending entry (0 for vectors).
+        col: usize,
+        /// The offending value.
+        value: f64,
     },
 }
 

@@ -19,7 +19,8 @@
 //! Every run hands its state to an observer of one shape, `(index, t, value)`:
 //! `index` is the grid index nearest to `t`, `t` the observation time, `value` a view of the
 //! state (`MatRef` of the covariance, `ColRef` of the mean, `&Snapshot` of Monte Carlo
-//! statistics). Plain closures work without type annotations:
+//! statistics). Plain closures work without type annotations; a covariance or mean observer
+//! may also return a [`Result`] (see [`Observed`]), whose error stops the run:
 //!
 //! ```
 //! use faer::{mat, Mat};
@@ -41,11 +42,13 @@ use crate::check;
 use crate::error::{Error, Result};
 use std::ops::Range;
 
-/// Most steps a grid accepts (a larger count is a mistyped step).
-const MAX_STEPS: f64 = 1e13;
-/// Most observation times [`Schedule::EverySeconds`] generates (a larger count is a mistyped
-/// interval).
-const MAX_OBSERVATIONS: f64 = 1e9;
+/// Most steps a grid accepts: the crate's shared loop cap [`check::MAX_COUNT`] (10⁹; a larger
+/// count is a mistyped step, and would run for hours).
+const MAX_STEPS: f64 = check::MAX_COUNT as f64;
+/// Most observation times a [`Schedule`] generates (10⁸: 800 MB of times alone; a larger count
+/// is a mistyped interval). Observation times are materialized, so this cap, not the grid's,
+/// bounds the memory a schedule takes.
+pub const MAX_OBSERVATIONS: usize = 100_000_000;
 /// Relative tolerance, in units of `h`, for matching a time to a grid point.
 pub(crate) const TIME_RTOL: f64 = 1e-9;
 
@@ -67,11 +70,14 @@ impl TimeGrid {
     /// `steps` steps of size `h` from `t0`.
     ///
     /// # Errors
-    /// [`Error::NonFinite`] for a non-finite `t0`, [`Error::NonPositive`] for a non-positive
-    /// or non-finite `h`.
+    /// [`Error::NonFinite`] for a non-finite `t0` or an end time `t0 + steps·h` that
+    /// overflows, [`Error::NonPositive`] for a non-positive or non-finite `h`,
+    /// [`Error::OutOfRange`] for more than 10⁹ steps.
     pub fn new(t0: f64, h: f64, steps: usize) -> Result<Self> {
         check::finite("start time t0", t0)?;
         check::positive("step h", h)?;
+        check_step_count(steps as f64)?;
+        check::finite("end time t0 + steps·h", t0 + steps as f64 * h)?;
         Ok(Self {
             t0,
             h,
@@ -85,8 +91,8 @@ impl TimeGrid {
     /// `(t_end − t0)/steps`.
     ///
     /// # Errors
-    /// As [`TimeGrid::new`], [`Error::NonPositive`] if `t_end <= t0`, [`Error::OutOfRange`]
-    /// for more than 10¹³ steps.
+    /// As [`TimeGrid::new`], [`Error::NonPositive`] if `t_end <= t0` (or the duration
+    /// overflows), [`Error::OutOfRange`] for more than 10⁹ steps.
     pub fn spanning(t0: f64, t_end: f64, h: f64) -> Result<Self> {
         check::finite("start time t0", t0)?;
         check::finite("end time", t_end)?;
@@ -204,10 +210,22 @@ impl TimeGrid {
     }
 }
 
-fn check_step_count(steps: f64) -> Result<()> {
-    if steps > MAX_STEPS {
+fn check_observation_count(count: f64) -> Result<()> {
+    if count.is_nan() || count > MAX_OBSERVATIONS as f64 {
         return Err(Error::OutOfRange {
-            what: "number of steps (t_end − t0)/h",
+            what: "number of observation times (observe less often: a larger interval)",
+            value: count,
+            min: 1.0,
+            max: MAX_OBSERVATIONS as f64,
+        });
+    }
+    Ok(())
+}
+
+fn check_step_count(steps: f64) -> Result<()> {
+    if steps.is_nan() || steps > MAX_STEPS {
+        return Err(Error::OutOfRange {
+            what: "number of steps (t_end − t0)/h (take a larger step h or a shorter run)",
             value: steps,
             min: 1.0,
             max: MAX_STEPS,
@@ -236,12 +254,13 @@ impl Schedule {
     ///
     /// # Errors
     /// [`Error::NonPositive`] for `EverySteps(0)` or a non-positive `EverySeconds` interval,
-    /// [`Error::OutOfRange`] for a time outside the grid or for more than 10⁹ observation
-    /// times.
+    /// [`Error::OutOfRange`] for a time outside the grid or for more than
+    /// [`MAX_OBSERVATIONS`] (10⁸) observation times.
     pub fn times(&self, grid: &TimeGrid) -> Result<Vec<f64>> {
         let mut times = match self {
             Schedule::EverySteps(n) => {
                 check::positive("observation interval (steps)", *n as f64)?;
+                check_observation_count((grid.steps() / *n) as f64 + 2.0)?;
                 let mut v: Vec<f64> = (0..=grid.steps())
                     .step_by(*n)
                     .map(|i| grid.time(i))
@@ -255,14 +274,7 @@ impl Schedule {
                 check::positive("observation interval (seconds)", *dt)?;
                 let (t0, t_end, tol) = (grid.t0(), grid.t_end(), grid.tol());
                 let count = ((t_end - t0 + tol) / dt).floor();
-                if count > MAX_OBSERVATIONS {
-                    return Err(Error::OutOfRange {
-                        what: "number of observation times (t_end − t0)/dt",
-                        value: count,
-                        min: 0.0,
-                        max: MAX_OBSERVATIONS,
-                    });
-                }
+                check_observation_count(count + 2.0)?;
                 let mut v: Vec<f64> = (0..=count as usize)
                     .map(|k| t0 + k as f64 * dt)
                     .filter(|&t| t <= t_end + tol)
@@ -283,6 +295,26 @@ impl Schedule {
         times.sort_by(f64::total_cmp);
         times.dedup();
         Ok(times)
+    }
+}
+
+/// What an observer returns: nothing (a plain closure such as `|_, t, k| v.push(t)`) or a
+/// [`Result`], whose error stops the run and is returned by it (a recorder that finds a
+/// negative variance, say: `|_, t, k| recorder.record(t, k)`).
+pub trait Observed {
+    /// The observer's verdict: `Ok` to go on, `Err` to stop the run with this error.
+    fn into_result(self) -> Result<()>;
+}
+
+impl Observed for () {
+    fn into_result(self) -> Result<()> {
+        Ok(())
+    }
+}
+
+impl Observed for Result<()> {
+    fn into_result(self) -> Result<()> {
+        self
     }
 }
 
@@ -509,7 +541,7 @@ pub(crate) fn propagate<X: ?Sized>(
     times: &[f64],
     state: &mut X,
     mut step: impl FnMut(&mut X, f64, f64) -> Result<()>,
-    mut observe: impl FnMut(usize, f64, &X),
+    mut observe: impl FnMut(usize, f64, &X) -> Result<()>,
 ) -> Result<()> {
     let mut buffer = Vec::with_capacity(SEQUENTIAL_CHUNK);
     let limits = Chunking {
@@ -519,13 +551,13 @@ pub(crate) fn propagate<X: ?Sized>(
     for_each_chunk(grid, times, limits, &mut buffer, |steps, obs, _| {
         if steps.is_empty() {
             for &t in &times[obs] {
-                observe(grid.nearest_index(t), t, state);
+                observe(grid.nearest_index(t), t, state)?;
             }
         }
         for s in steps {
             step(state, s.t, s.h)?;
             for &t in &times[s.obs.clone()] {
-                observe(grid.nearest_index(t), t, state);
+                observe(grid.nearest_index(t), t, state)?;
             }
         }
         Ok(())

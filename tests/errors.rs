@@ -190,7 +190,7 @@ fn system_turning_non_finite_is_reported_not_returned() {
     assert!(
         matches!(
             e,
-            Error::NonFinite {
+            Error::SystemNotFinite {
                 what: "drift A(t)",
                 ..
             }
@@ -212,7 +212,7 @@ fn system_turning_non_finite_is_reported_not_returned() {
     assert!(
         matches!(
             e,
-            Error::NonFinite {
+            Error::SystemNotFinite {
                 what: "drift A(t)",
                 ..
             }

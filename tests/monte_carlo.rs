@@ -539,7 +539,7 @@ fn non_finite_states_and_matrices_are_reported() {
             .with_scheme(scheme);
         let err = mc.run(&sys, &mat![[1.0]]).unwrap_err();
         assert!(
-            matches!(err, Error::NonFinite { .. }),
+            matches!(err, Error::SystemNotFinite { .. }),
             "{scheme:?}: {err:?}"
         );
         assert_eq!(sys.state_dim(), 1);

@@ -2,7 +2,7 @@
 
 use super::CovarianceSolver;
 use crate::error::Result;
-use crate::time::{self, Schedule, TimeGrid};
+use crate::time::{self, Observed, Schedule, TimeGrid};
 use crate::{LinearSystem, OutputMap, check};
 use faer::{Mat, MatMut, MatRef};
 
@@ -30,12 +30,15 @@ use faer::{Mat, MatMut, MatRef};
 /// ```
 ///
 /// The initial covariance is validated once (finite, symmetric, positive semidefinite).
+/// The observer returns nothing or a [`Result`](crate::Result) (see [`Observed`]); an
+/// observer's error stops the run and is returned.
 ///
 /// # Errors
 /// [`Error::NotSymmetric`](crate::Error::NotSymmetric) / [`Error::NotPositiveSemidefinite`](crate::Error::NotPositiveSemidefinite) / [`Error::NonFinite`](crate::Error::NonFinite) /
 /// [`Error::DimensionMismatch`](crate::Error::DimensionMismatch) for a bad `K(0)`, schedule errors, and the stepper's errors
-/// (the step at which it failed is lost, `k` keeps the last good covariance).
-pub fn propagate<S, C, O>(
+/// (the step at which it failed is lost, `k` keeps the last good covariance), and the
+/// observer's errors.
+pub fn propagate<S, C, O, R>(
     system: &S,
     solver: &mut C,
     grid: &TimeGrid,
@@ -46,7 +49,8 @@ pub fn propagate<S, C, O>(
 where
     S: LinearSystem + ?Sized,
     C: CovarianceSolver<S> + ?Sized,
-    O: FnMut(usize, f64, MatRef<'_, f64>),
+    O: FnMut(usize, f64, MatRef<'_, f64>) -> R,
+    R: Observed,
 {
     let mut k = k;
     let n = system.state_dim();
@@ -58,7 +62,7 @@ where
         &times,
         &mut k,
         |k, t, h| solver.step(system, t, h, k.as_mut()),
-        |i, t, k| observer(i, t, k.as_ref()),
+        |i, t, k| observer(i, t, k.as_ref()).into_result(),
     )
 }
 
@@ -93,10 +97,17 @@ impl StdHistory {
 
 /// Records output standard deviations `sqrt(c K cᵀ)` for the rows `c` of an [`OutputMap`]
 /// (rows may depend on time). Pass `|_, t, k| recorder.record(t, k)` as the observer of
-/// [`propagate`].
+/// [`propagate`]: a variance that is not one stops the run with its error.
 ///
-/// Variances are clamped at zero before the square root: a θ-method covariance can have
-/// round-off-sized negative variances (the exponential stepper cannot).
+/// Only round-off-sized negative variances are mapped to a standard deviation of 0: those
+/// within
+///
+/// $$ v = c K c^\mathsf T \ge -\big(\varepsilon\, d\, \lVert c\rVert_2^2 + 4 n u\, |c|\,|K|\,|c|^\mathsf T\big), \qquad d = \max_i K_{ii}, $$
+///
+/// the allowance of the steppers' positivity guard (`ε = 10⁻¹²`: a `K` within `ε d` of the
+/// positive semidefinite cone) plus the rounding of the product itself (`u` the unit
+/// round-off). A NaN, an overflow to infinity or a more negative variance is [`Error::InvalidVariance`](crate::Error::InvalidVariance)
+/// naming the output, the time and the remedy; it is never clamped.
 pub struct StdRecorder<'a, M: OutputMap + ?Sized> {
     outputs: &'a M,
     c: Mat<f64>,
@@ -130,28 +141,51 @@ impl<'a, M: OutputMap + ?Sized> StdRecorder<'a, M> {
 
 impl<M: OutputMap + ?Sized> StdRecorder<'_, M> {
     /// Records the output standard deviations of the covariance `k` at time `t`.
-    pub fn record(&mut self, t: f64, k: MatRef<'_, f64>) {
+    ///
+    /// # Errors
+    /// [`Error::DimensionMismatch`](crate::Error::DimensionMismatch) if `k` is not `n × n`;
+    /// [`Error::InvalidVariance`](crate::Error::InvalidVariance) if an output's variance is
+    /// NaN, infinite (`c K cᵀ` overflows) or negative beyond round-off (see the
+    /// [type notes](Self)); nothing is recorded then.
+    pub fn record(&mut self, t: f64, k: MatRef<'_, f64>) -> Result<()> {
+        let n = self.c.ncols();
+        check::shape("covariance K", k, n, n)?;
         self.outputs.output_into(t, self.c.as_mut());
         let c = &self.c;
-        let n = c.ncols();
-        let row: Vec<f64> = (0..c.nrows())
-            .map(|r| {
-                let mut v = 0.0;
-                for j in 0..n {
-                    let cj = c[(r, j)];
-                    if cj != 0.0 {
-                        let mut s = 0.0;
-                        for i in 0..n {
-                            s += c[(r, i)] * k[(i, j)];
-                        }
-                        v += s * cj;
+        let mut d = 0.0f64;
+        for i in 0..n {
+            d = d.max(k[(i, i)]);
+        }
+        let mut row = Vec::with_capacity(c.nrows());
+        for r in 0..c.nrows() {
+            let (mut v, mut abs, mut c2) = (0.0, 0.0, 0.0);
+            for j in 0..n {
+                let cj = c[(r, j)];
+                c2 += cj * cj;
+                if cj != 0.0 {
+                    let (mut s, mut sa) = (0.0, 0.0);
+                    for i in 0..n {
+                        s += c[(r, i)] * k[(i, j)];
+                        sa += (c[(r, i)] * k[(i, j)]).abs();
                     }
+                    v += s * cj;
+                    abs += sa * cj.abs();
                 }
-                v.max(0.0).sqrt()
-            })
-            .collect();
+            }
+            let allowance = super::guard::SLACK * d * c2 + 4.0 * (n as f64) * f64::EPSILON * abs;
+            if !v.is_finite() || v < -allowance {
+                return Err(crate::Error::InvalidVariance {
+                    output: r,
+                    t,
+                    variance: v,
+                    allowance,
+                });
+            }
+            row.push(v.max(0.0).sqrt());
+        }
         self.history.times.push(t);
         self.history.std.push(row);
+        Ok(())
     }
 }
 
@@ -159,7 +193,10 @@ impl<M: OutputMap + ?Sized> StdRecorder<'_, M> {
 /// `outputs` at the points `schedule` selects.
 ///
 /// # Errors
-/// As [`propagate`], and [`Error::DimensionMismatch`](crate::Error::DimensionMismatch) if `k0` does not match the system.
+/// As [`propagate`], [`Error::DimensionMismatch`](crate::Error::DimensionMismatch) if `k0`
+/// does not match the system, and [`Error::InvalidVariance`](crate::Error::InvalidVariance)
+/// for an output variance that is NaN, infinite or negative beyond round-off (see
+/// [`StdRecorder`]).
 pub fn output_std<S, C, M>(
     system: &S,
     solver: &mut C,

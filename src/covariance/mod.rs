@@ -91,5 +91,31 @@ pub(crate) fn check_step_args(
     Ok(())
 }
 
+/// Maps the algebraic solver's singularity of a θ-method step's equation
+/// `N K + K Nᵀ = R`, `N = I/2 − θ h A`, to [`Error::SingularStep`](crate::Error::SingularStep)
+/// naming the step, `h`, `θ` and the eigenvalue sum of `A` that makes it singular
+/// (`ν + μ = 0` for eigenvalues `ν = 1/2 − θhλ` of `N`). Other errors pass through.
+pub(crate) fn singular_step(
+    e: crate::Error,
+    scheme: &'static str,
+    t: f64,
+    h: f64,
+    theta: f64,
+) -> crate::Error {
+    match e {
+        crate::Error::SingularEquation {
+            lambda_re, mu_re, ..
+        } => crate::Error::SingularStep {
+            scheme,
+            t,
+            h,
+            theta,
+            eigenvalue_sum: (1.0 - lambda_re - mu_re) / (theta * h),
+            critical: 1.0 / (theta * h),
+        },
+        e => e,
+    }
+}
+
 pub(crate) use crate::system::system_dims as check_system;
 pub(crate) use crate::time::same_time;

@@ -223,10 +223,14 @@ impl ThetaMethod {
                     }
                     self.lhs[(j, j)] += 0.5;
                 }
-                self.lyap.factor(self.lhs.as_ref())?;
+                self.lyap
+                    .factor(self.lhs.as_ref())
+                    .map_err(|e| super::singular_step(e, scheme_name(theta), t, h, theta))?;
                 self.factored_h = if self.time_invariant { Some(h) } else { None };
             }
-            self.lyap.solve_rhs(self.rhs.as_ref(), self.next.as_mut())?;
+            self.lyap
+                .solve_rhs(self.rhs.as_ref(), self.next.as_mut())
+                .map_err(|e| super::singular_step(e, scheme_name(theta), t, h, theta))?;
         }
         guard::check_output(scheme_name(theta), t, h, self.next.as_ref())?;
         if solved {

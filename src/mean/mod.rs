@@ -269,8 +269,9 @@ impl Stepper for ExponentialMean {
 ///
 /// # Errors
 /// [`Error::DimensionMismatch`] / [`Error::NonFinite`] for a bad initial mean, schedule
-/// errors, and the stepper's errors.
-pub fn propagate_mean<S, M, O>(
+/// errors, the stepper's errors, and the observer's errors (an observer returns nothing or a
+/// [`Result`](crate::Result), see [`Observed`](crate::time::Observed)).
+pub fn propagate_mean<S, M, O, R>(
     system: &S,
     solver: &mut M,
     grid: &TimeGrid,
@@ -281,7 +282,8 @@ pub fn propagate_mean<S, M, O>(
 where
     S: LinearSystem + ?Sized,
     M: MeanSolver<S> + ?Sized,
-    O: FnMut(usize, f64, ColRef<'_, f64>),
+    O: FnMut(usize, f64, ColRef<'_, f64>) -> R,
+    R: crate::time::Observed,
 {
     let mut m = m;
     check::len("initial mean m(0)", m.as_ref(), system.state_dim())?;
@@ -292,6 +294,6 @@ where
         &times,
         &mut m,
         |m, t, h| solver.step(system, t, h, m.as_mut()),
-        |i, t, m| observer(i, t, m.as_ref()),
+        |i, t, m| crate::time::Observed::into_result(observer(i, t, m.as_ref())),
     )
 }

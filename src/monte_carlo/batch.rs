@@ -49,7 +49,7 @@ impl Batch {
     ) {
         let n = mean0.nrows();
         for l in 0..LANES {
-            let mut g = Xoshiro256pp::for_path(seed, (self.first + l) as u64);
+            let mut g = Xoshiro256pp::for_path(seed, self.first.wrapping_add(l) as u64);
             for i in 0..n {
                 self.y[i * LANES + l] = mean0[i];
             }

@@ -43,8 +43,9 @@ impl MonteCarlo {
     ///
     /// # Errors
     /// [`Error::NonFinite`] for a non-finite `t0`; [`Error::NonPositive`] if `step`,
-    /// `t_end − t0` or `paths` is not positive; [`Error::OutOfRange`] for more than 10¹³
-    /// steps.
+    /// `t_end − t0` or `paths` is not positive; [`Error::OutOfRange`] for more than 10⁹
+    /// steps or 10⁹ paths (the crate's loop cap: a larger count is a mistyped argument, and
+    /// would run for days instead of returning).
     pub fn new(t0: f64, t_end: f64, step: f64, paths: usize) -> Result<Self> {
         check::finite("start time t0", t0)?;
         check::positive("run duration t_end - t0", t_end - t0)?;
@@ -55,6 +56,10 @@ impl MonteCarlo {
                 value: 0.0,
             });
         }
+        check::count(
+            "number of paths (run larger ensembles as shards with run_paths and merge them)",
+            paths,
+        )?;
         Ok(Self {
             grid: TimeGrid::ending_at(t0, t_end, step)?,
             paths,

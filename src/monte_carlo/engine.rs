@@ -75,7 +75,8 @@ impl MonteCarlo {
     /// ```
     ///
     /// # Errors
-    /// [`Error::NonPositive`] for an empty path range; [`Error::DimensionMismatch`] if the
+    /// [`Error::NonPositive`] for an empty path range; [`Error::OutOfRange`] for a range of
+    /// more than 10⁹ paths; [`Error::DimensionMismatch`] if the
     /// initial mean or covariance does not match the state dimension; [`Error::NonFinite`]
     /// if `W`, `A(t)`, `B(t)`, `f(t)` or `C(t)` has a non-finite entry or a path's state
     /// becomes non-finite (a diverging system); [`Error::NotPositiveSemidefinite`] for an
@@ -120,6 +121,10 @@ where
             value: 0.0,
         });
     }
+    check::count(
+        "number of paths in the range (split it into shards of at most 10⁹ and merge them)",
+        paths.len(),
+    )?;
     let n = system.state_dim();
     let p = outputs.output_dim();
     crate::system::output_columns("output map C", outputs, n)?;
@@ -196,7 +201,7 @@ where
                         b.observe(n, p, slot, c.as_ref());
                     }
                 });
-                merge_partials(&mut ens, &batches, obs.clone(), p);
+                merge_partials(&mut ens, &batches, obs.clone(), p)?;
                 publish(&ens, obs);
                 return Ok(());
             }
@@ -238,7 +243,7 @@ where
                     });
                 }
             }
-            merge_partials(&mut ens, &batches, obs.clone(), p);
+            merge_partials(&mut ens, &batches, obs.clone(), p)?;
             publish(&ens, obs);
             let done_t = (reached - t0) / span;
             let done =
@@ -266,7 +271,14 @@ fn eval_outputs<O: OutputMap + ?Sized>(outputs: &O, t: f64, c: &mut Mat<f64>) ->
     check::finite_mat("output map C(t)", c.as_ref())
 }
 
-fn merge_partials(ens: &mut Ensemble, batches: &[Batch], obs: Range<usize>, p: usize) {
+/// Merges the batches' partial moments into the ensemble; a moment that overflows (outputs
+/// beyond about 10⁷⁷ overflow the fourth) is an error, not an infinite statistic.
+fn merge_partials(
+    ens: &mut Ensemble,
+    batches: &[Batch],
+    obs: Range<usize>,
+    p: usize,
+) -> Result<()> {
     let snaps = ens.snapshots_mut();
     for (slot, oi) in obs.enumerate() {
         let outs = snaps[oi].outputs_mut();
@@ -275,5 +287,16 @@ fn merge_partials(ens: &mut Ensemble, batches: &[Batch], obs: Range<usize>, p: u
                 acc.merge(&b.partial[slot * p + o]);
             }
         }
+        for (o, acc) in outs.iter().enumerate().take(p) {
+            if let Some(value) = acc.first_non_finite() {
+                return Err(Error::NonFinite {
+                    what: "Monte Carlo output moments (row = output, col = observation; outputs beyond about 1e77 overflow the fourth moment: rescale the outputs' units)",
+                    row: o,
+                    col: oi,
+                    value,
+                });
+            }
+        }
     }
+    Ok(())
 }

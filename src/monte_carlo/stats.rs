@@ -91,6 +91,14 @@ impl Moments {
         self.count += other.count;
     }
 
+    /// The first non-finite accumulated moment (mean, then the central sums of order 2, 3,
+    /// 4), if any: outputs beyond about 10⁷⁷ overflow the fourth.
+    pub(crate) fn first_non_finite(&self) -> Option<f64> {
+        [self.mean, self.m2, self.m3, self.m4]
+            .into_iter()
+            .find(|x| !x.is_finite())
+    }
+
     /// Number of observations.
     pub fn count(&self) -> u64 {
         self.count

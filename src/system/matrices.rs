@@ -71,8 +71,9 @@ impl SystemMatrices {
     ///
     /// # Errors
     /// [`Error::DimensionMismatch`](crate::Error::DimensionMismatch) if the system's dimensions
-    /// differ from the workspace's, [`Error::NonFinite`](crate::Error::NonFinite) if the system
-    /// wrote a non-finite entry.
+    /// differ from the workspace's, [`Error::NonFinite`](crate::Error::NonFinite) for a
+    /// non-finite `W`, [`Error::SystemNotFinite`](crate::Error::SystemNotFinite) (naming `t`)
+    /// if `A(t)`, `B(t)` or `f(t)` has a non-finite entry.
     pub fn evaluate<S: LinearSystem + ?Sized>(&mut self, system: &S, t: f64) -> Result<()> {
         let n = self.state_dim();
         let m = self.noise_dim();
@@ -86,9 +87,9 @@ impl SystemMatrices {
         system.noise_intensity_into(self.w.as_mut());
         check::finite_mat("noise intensity W", self.w.as_ref())?;
         system.drift_into(t, self.a.as_mut());
-        check::finite_mat("drift A(t)", self.a.as_ref())?;
+        finite_at("drift A(t)", t, self.a.as_ref())?;
         system.diffusion_into(t, self.b.as_mut());
-        check::finite_mat("diffusion B(t)", self.b.as_ref())?;
+        finite_at("diffusion B(t)", t, self.b.as_ref())?;
         // Q = (B W) Bᵀ, then symmetrized exactly.
         product(&mut self.bw, &self.b, &self.w, false);
         product(&mut self.q, &self.bw, &self.b, true);
@@ -101,7 +102,7 @@ impl SystemMatrices {
         }
         if system.has_forcing() {
             system.forcing_into(t, self.f.as_mut());
-            check::finite_col("forcing f(t)", self.f.as_ref())?;
+            finite_at("forcing f(t)", t, self.f.as_ref().as_mat())?;
         }
         Ok(())
     }
@@ -133,6 +134,25 @@ impl SystemMatrices {
         }
         Ok(!same)
     }
+}
+
+/// Every entry of the matrix `m`, evaluated at time `t`, must be finite.
+fn finite_at(what: &'static str, t: f64, m: faer::MatRef<'_, f64>) -> Result<()> {
+    for j in 0..m.ncols() {
+        for i in 0..m.nrows() {
+            let value = m[(i, j)];
+            if !value.is_finite() {
+                return Err(crate::Error::SystemNotFinite {
+                    what,
+                    t,
+                    row: i,
+                    col: j,
+                    value,
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The identity of a system object, to key caches that are valid for one system only (its
