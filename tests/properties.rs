@@ -63,7 +63,7 @@ fn steppers(
 }
 
 proptest! {
-    #![proptest_config(config(96))]
+    #![proptest_config(config(256))]
 
     /// Every covariance stepper, a few steps from a random covariance: a covariance or a typed
     /// error; at small `h‖A‖` the θ-method agrees with the exact step.
@@ -337,7 +337,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(config(24))]
+    #![proptest_config(config(64))]
 
     /// A small Monte Carlo run of either scheme: finite statistics or a typed error.
     #[test]

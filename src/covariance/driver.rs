@@ -30,7 +30,7 @@ use faer::{Mat, MatMut, MatRef};
 /// ```
 ///
 /// The initial covariance is validated once (finite, symmetric, positive semidefinite).
-/// The observer returns nothing or a [`Result`](crate::Result) (see [`Observed`]); an
+/// The observer returns nothing or a [`Result`] (see [`Observed`]); an
 /// observer's error stops the run and is returned.
 ///
 /// # Errors

@@ -270,7 +270,7 @@ impl Stepper for ExponentialMean {
 /// # Errors
 /// [`Error::DimensionMismatch`] / [`Error::NonFinite`] for a bad initial mean, schedule
 /// errors, the stepper's errors, and the observer's errors (an observer returns nothing or a
-/// [`Result`](crate::Result), see [`Observed`](crate::time::Observed)).
+/// [`Result`], see [`Observed`](crate::time::Observed)).
 pub fn propagate_mean<S, M, O, R>(
     system: &S,
     solver: &mut M,
