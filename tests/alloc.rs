@@ -2,7 +2,7 @@
 //! measures every heap allocation made by this thread while steps run.
 
 use faer::{Col, Mat};
-use randvib::covariance::{CovarianceSolver, CrankNicolson, Exponential, ThetaMethod};
+use randvib::covariance::{CovarianceSolver, CrankNicolson, Exponential, Magnus4, ThetaMethod};
 use randvib::excitation::{IrregularityLevel, MovingInput};
 use randvib::mean::{ExponentialMean, MeanSolver, Trapezoidal};
 use randvib::system::series::Series;
@@ -89,6 +89,7 @@ fn steps_allocate_nothing_after_construction() {
             covariance_steps(&sys, &mut Exponential::new(&sys).unwrap()),
             0
         );
+        assert_eq!(covariance_steps(&sys, &mut Magnus4::new(&sys).unwrap()), 0);
         assert_eq!(mean_steps(&sys, &mut Trapezoidal::new(&sys).unwrap()), 0);
         assert_eq!(
             mean_steps(&sys, &mut ExponentialMean::new(&sys).unwrap()),
@@ -133,6 +134,7 @@ fn steps_allocate_nothing_after_construction() {
         covariance_steps(&big, &mut Exponential::new(&big).unwrap()),
         0
     );
+    assert_eq!(covariance_steps(&big, &mut Magnus4::new(&big).unwrap()), 0);
     // A large time-varying system: a Schur factorization every step.
     let tv = randvib::FnSystem::new(
         20,
@@ -160,4 +162,5 @@ fn steps_allocate_nothing_after_construction() {
         covariance_steps(&tv, &mut Exponential::new(&tv).unwrap()),
         0
     );
+    assert_eq!(covariance_steps(&tv, &mut Magnus4::new(&tv).unwrap()), 0);
 }

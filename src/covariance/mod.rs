@@ -21,6 +21,8 @@
 //!   `K₁ = Φ K₀ Φᵀ + Q_d`, `Φ = e^{Ah}`, `Q_d = ∫₀ʰ e^{As} Q e^{Aᵀs} ds` (Van Loan); second order
 //!   for time-varying systems, exact for time-invariant ones, and positive semidefinite by
 //!   construction.
+//! - [`Magnus4`]: the fourth-order Magnus step on the Van Loan generator (two Gauss nodes,
+//!   one commutator, one structured block exponential); exact for time-invariant systems.
 //!
 //! Every stepper allocates only in its constructor, keeps `K` exactly symmetric, caches
 //! factorizations for systems that declare themselves time-invariant, and returns
@@ -30,12 +32,14 @@ mod driver;
 mod exponential;
 mod guard;
 pub(crate) mod kernels;
+mod magnus;
 mod stationary;
 mod theta;
 
 pub use crate::time::{Schedule, Stepper, TimeGrid};
 pub use driver::{StdHistory, StdRecorder, output_std, propagate};
 pub use exponential::Exponential;
+pub use magnus::Magnus4;
 pub use stationary::stationary_covariance;
 pub use theta::{CrankNicolson, ThetaMethod};
 
