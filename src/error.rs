@@ -272,6 +272,22 @@ pub enum Error {
         condition: f64,
     },
 
+    /// An adaptive run could not continue: the step size its error control asks for fell
+    /// below the resolution of the time axis.
+    #[error(
+        "the adaptive step size underflowed at t = {t}: h = {h:e} is below the smallest resolvable step {h_min:e} ({cause}); loosen rtol/atol, put a breakpoint at a discontinuity of the system near t, or check that the system is finite and smooth there"
+    )]
+    StepSizeUnderflow {
+        /// Time at which the run stopped (the last accepted time).
+        t: f64,
+        /// The step size that was too small.
+        h: f64,
+        /// The smallest step size the run accepts at `t`.
+        h_min: f64,
+        /// Why the step kept shrinking.
+        cause: &'static str,
+    },
+
     /// Accumulators or histories that cannot be combined because their configuration differs.
     #[error("{what}: {hint}")]
     Incompatible {

@@ -246,3 +246,333 @@ fn magnus4_reports_lost_positivity_instead_of_clamping() {
     }
     assert!(min_eigenvalue(&k) >= -1e-14 * k[(0, 0)]);
 }
+
+// ---------------------------------------------------------------------------------------
+// The adaptive driver.
+
+use randvib::covariance::{AdaptiveMagnus, AdaptiveOptions, Schedule, propagate_adaptive};
+
+/// Deterministic pseudo-random numbers in [-1, 1) (xorshift64*).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let x = self.0.wrapping_mul(0x2545_f491_4f6c_dd1d);
+        (x >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+}
+
+/// A random stable time-varying system: `A(t) = A₀ + sin(ωt + φ) A₁` with `A₀` shifted so
+/// its symmetric part is negative definite beyond `‖A₁‖`, `B(t) = B₀ + cos(ω₂ t) B₁`.
+#[allow(clippy::type_complexity)]
+fn random_ltv(seed: u64) -> (usize, Box<dyn LinearSystem>) {
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15 ^ seed.wrapping_mul(0x1000_0000_01b3));
+    let n = 2 + (seed as usize % 4);
+    let m = 1 + (seed as usize % 2);
+    let a0 = Mat::from_fn(n, n, |_, _| 2.0 * rng.next());
+    let a1 = Mat::from_fn(n, n, |_, _| 0.5 * rng.next());
+    let b0 = Mat::from_fn(n, m, |_, _| rng.next());
+    let b1 = Mat::from_fn(n, m, |_, _| 0.5 * rng.next());
+    let (w1, w2, phase) = (
+        1.0 + 2.0 * rng.next().abs(),
+        0.5 + rng.next().abs(),
+        rng.next(),
+    );
+    // Shift: the largest eigenvalue of the symmetric part of A₀ + ‖A₁‖ + 0.3.
+    let sym = Mat::from_fn(n, n, |i, j| 0.5 * (a0[(i, j)] + a0[(j, i)]));
+    let top = sym
+        .self_adjoint_eigenvalues(faer::Side::Lower)
+        .unwrap()
+        .into_iter()
+        .fold(f64::NEG_INFINITY, f64::max);
+    let norm1: f64 = (0..n)
+        .map(|j| (0..n).map(|i| a1[(i, j)].abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let shift = top + norm1 + 0.3;
+    let sys = FnSystem::new(
+        n,
+        m,
+        move |t: f64, mut a: MatMut<'_, f64>| {
+            let s = (w1 * t + phase).sin();
+            for j in 0..n {
+                for i in 0..n {
+                    a[(i, j)] = a0[(i, j)] + s * a1[(i, j)] - if i == j { shift } else { 0.0 };
+                }
+            }
+        },
+        move |t: f64, mut b: MatMut<'_, f64>| {
+            let c = (w2 * t).cos();
+            for j in 0..m {
+                for i in 0..n {
+                    b[(i, j)] = b0[(i, j)] + c * b1[(i, j)];
+                }
+            }
+        },
+        Mat::identity(m, m),
+    )
+    .unwrap();
+    (n, Box::new(sys))
+}
+
+/// Fixed-step Magnus-4 observed every `every` seconds.
+fn fixed_history(
+    sys: &dyn LinearSystem,
+    k0: &Mat<f64>,
+    t_end: f64,
+    h: f64,
+    every: f64,
+) -> Vec<Mat<f64>> {
+    let mut m4 = Magnus4::new(sys).unwrap();
+    let mut k = k0.clone();
+    let steps = (t_end / h).round() as usize;
+    let per = (every / h).round() as usize;
+    let mut out = vec![k.clone()];
+    for i in 0..steps {
+        m4.step(sys, i as f64 * h, h, k.as_mut()).unwrap();
+        if (i + 1) % per == 0 {
+            out.push(k.clone());
+        }
+    }
+    out
+}
+
+/// `max_ij |K − K_ref| / (atol + rtol √(K_ref,ii K_ref,jj))`.
+fn scaled_error(k: MatRef<'_, f64>, r: &Mat<f64>, rtol: f64, atol: f64) -> f64 {
+    let mut e = 0.0f64;
+    for j in 0..r.ncols() {
+        for i in 0..r.nrows() {
+            let s = (r[(i, i)] * r[(j, j)]).abs().sqrt();
+            e = e.max((k[(i, j)] - r[(i, j)]).abs() / (atol + rtol * s));
+        }
+    }
+    e
+}
+
+use faer::MatRef;
+
+/// The controller is honest: over 24 seeded random time-varying problems and tolerances
+/// 1e-4 … 1e-9, the actual error at every observation is within 10× the requested tolerance
+/// (in the norm the tolerance is stated in), against fixed-step Magnus-4 at h = 1e-3.
+#[test]
+fn adaptive_error_control_is_honest() {
+    let t_end = 5.0;
+    let every = 0.5;
+    let mut worst_overall = 0.0f64;
+    let mut total_steps = 0;
+    for seed in 0..24u64 {
+        let (n, sys) = random_ltv(seed);
+        // Half the runs from K(0) = 0 (rank-deficient start), half from a full covariance.
+        let k0 = if seed % 2 == 0 {
+            Mat::<f64>::zeros(n, n)
+        } else {
+            Mat::from_fn(n, n, |i, j| if i == j { 0.5 } else { 0.1 })
+        };
+        let reference = fixed_history(&*sys, &k0, t_end, 1e-3, every);
+        for tol in [1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9] {
+            let (rtol, atol) = (tol, 1e-3 * tol);
+            let mut k = k0.clone();
+            let mut worst = 0.0f64;
+            let stats = propagate_adaptive(
+                &*sys,
+                0.0,
+                t_end,
+                k.as_mut(),
+                &Schedule::EverySeconds(every),
+                &AdaptiveOptions::new(rtol, atol),
+                |i, t, k| {
+                    assert!((t - i as f64 * every).abs() < 1e-12);
+                    worst = worst.max(scaled_error(k, &reference[i], rtol, atol));
+                },
+            )
+            .unwrap();
+            assert_eq!(stats.observations.len(), reference.len());
+            total_steps += stats.accepted;
+            println!(
+                "seed {seed:2} n {n} tol {tol:.0e}: error/tol {worst:.3} ({} accepted, {} rejected)",
+                stats.accepted, stats.rejected
+            );
+            worst_overall = worst_overall.max(worst);
+            assert!(
+                worst <= 10.0,
+                "seed {seed} tol {tol:e}: error/tol = {worst}"
+            );
+        }
+    }
+    println!("worst error/tol over all runs: {worst_overall:.3}, {total_steps} accepted steps");
+}
+
+/// Observations land exactly on the requested times; a time-invariant system is exact with
+/// few steps.
+#[test]
+fn adaptive_lands_on_observations_and_is_exact_for_time_invariant_systems() {
+    let sys = StateSpace::new(
+        mat![[0.0, 1.0], [-40.0, -0.8]],
+        mat![[0.0], [1.0]],
+        mat![[3.0]],
+    )
+    .unwrap();
+    let k0 = mat![[0.01, 0.0], [0.0, 0.2]];
+    let times = vec![0.3, 1.7, 1.0 / 3.0, 9.0];
+    let mut seen = Vec::new();
+    let mut k = k0.clone();
+    let mut adaptive = AdaptiveMagnus::new(&sys).unwrap();
+    let stats = adaptive
+        .propagate(
+            &sys,
+            0.0,
+            10.0,
+            k.as_mut(),
+            &Schedule::Times(times),
+            &AdaptiveOptions::new(1e-8, 1e-14),
+            |i, t, k| seen.push((i, t, k.to_owned())),
+        )
+        .unwrap();
+    let got: Vec<f64> = seen.iter().map(|s| s.1).collect();
+    assert_eq!(got, [0.3, 1.0 / 3.0, 1.7, 9.0]);
+    assert!(stats.accepted < 40, "{stats:?}");
+    let mut ex = Exponential::new(&sys).unwrap();
+    for (_, t, kt) in &seen {
+        let mut r = k0.clone();
+        ex.step(&sys, 0.0, *t, r.as_mut()).unwrap();
+        assert!(max_diff(kt, &r) < 1e-12 * r[(1, 1)], "t = {t}");
+    }
+    assert_eq!(stats.observations.len(), 4);
+    assert!(stats.evaluations > 0);
+}
+
+/// A kink of `A(t)` given as a breakpoint: steps land on it; the run stays accurate.
+#[test]
+fn adaptive_lands_on_breakpoints() {
+    let sys = FnSystem::new(
+        2,
+        1,
+        |t: f64, mut a: MatMut<'_, f64>| {
+            a[(0, 0)] = 0.0;
+            a[(0, 1)] = 1.0;
+            a[(1, 0)] = -4.0 - 6.0 * (t - 1.37).max(0.0);
+            a[(1, 1)] = -0.7;
+        },
+        |_t: f64, mut b: MatMut<'_, f64>| {
+            b[(0, 0)] = 0.0;
+            b[(1, 0)] = 1.0;
+        },
+        mat![[1.0]],
+    )
+    .unwrap();
+    let k0 = mat![[0.1, 0.0], [0.0, 0.1]];
+    let reference = fixed_history(&sys, &k0, 3.0, 1e-4, 0.25);
+    let run = |bps: Vec<f64>| {
+        let mut k = k0.clone();
+        let mut worst = 0.0f64;
+        let stats = propagate_adaptive(
+            &sys,
+            0.0,
+            3.0,
+            k.as_mut(),
+            &Schedule::EverySeconds(0.25),
+            &AdaptiveOptions::new(1e-9, 1e-12).with_breakpoints(bps),
+            |i, _, k| worst = worst.max(scaled_error(k, &reference[i], 1e-9, 1e-12)),
+        )
+        .unwrap();
+        (worst, stats)
+    };
+    let (with, s_with) = run(vec![1.37]);
+    let (without, s_without) = run(vec![]);
+    println!(
+        "kink: error/tol {with:.3} with the breakpoint ({} accepted, {} rejected), {without:.3} without ({} accepted, {} rejected)",
+        s_with.accepted, s_with.rejected, s_without.accepted, s_without.rejected
+    );
+    assert!(with <= 10.0);
+    // Without the breakpoint the step-doubling estimate misses part of the kink's error:
+    // breakpoints are needed for honest error control at a kink.
+    assert!(without > with);
+}
+
+#[test]
+fn adaptive_rejects_bad_input() {
+    let sys = StateSpace::new(mat![[-1.0]], mat![[1.0]], mat![[2.0]]).unwrap();
+    let run = |opts: AdaptiveOptions, schedule: Schedule| {
+        let mut k = Mat::<f64>::zeros(1, 1);
+        propagate_adaptive(&sys, 0.0, 2.0, k.as_mut(), &schedule, &opts, |_, _, _| {})
+    };
+    for (rtol, atol) in [(0.0, 1e-9), (-1e-6, 1e-9), (f64::NAN, 1e-9), (1e-6, 0.0)] {
+        assert!(
+            matches!(
+                run(AdaptiveOptions::new(rtol, atol), Schedule::End),
+                Err(Error::NonPositive { .. })
+            ),
+            "{rtol} {atol}"
+        );
+    }
+    assert!(matches!(
+        run(AdaptiveOptions::new(1e-6, f64::INFINITY), Schedule::End),
+        Err(Error::NonPositive { .. })
+    ));
+    assert!(matches!(
+        run(AdaptiveOptions::new(1e-16, 1e-9), Schedule::End),
+        Err(Error::OutOfRange { .. })
+    ));
+    for bp in [-0.1, 2.5, f64::NAN] {
+        assert!(matches!(
+            run(
+                AdaptiveOptions::new(1e-6, 1e-9).with_breakpoints(vec![bp]),
+                Schedule::End
+            ),
+            Err(Error::OutOfRange {
+                what: "breakpoint",
+                ..
+            })
+        ));
+    }
+    assert!(matches!(
+        run(AdaptiveOptions::new(1e-6, 1e-9), Schedule::EverySteps(3)),
+        Err(Error::Incompatible { .. })
+    ));
+    assert!(matches!(
+        run(AdaptiveOptions::new(1e-6, 1e-9), Schedule::Times(vec![3.0])),
+        Err(Error::OutOfRange { .. })
+    ));
+}
+
+/// From t = 1.1 on, `A(t)` oscillates at 10¹³ rad/s with amplitude 10¹³, unresolvable at any
+/// step the time axis allows: the step underflows there; the error names the time and the observations before it were
+/// delivered.
+#[test]
+fn adaptive_reports_step_size_underflow_with_earlier_observations_delivered() {
+    let sys = FnSystem::new(
+        1,
+        1,
+        |t: f64, mut a: MatMut<'_, f64>| {
+            a[(0, 0)] = if t < 1.1 {
+                -1.0
+            } else {
+                -1.0 + 1e13 * (1e13 * t).sin()
+            }
+        },
+        |_t: f64, mut b: MatMut<'_, f64>| b[(0, 0)] = 1.0,
+        mat![[1.0]],
+    )
+    .unwrap();
+    let mut k = mat![[1.0]];
+    let mut seen = Vec::new();
+    let result = propagate_adaptive(
+        &sys,
+        0.0,
+        2.0,
+        k.as_mut(),
+        &Schedule::EverySeconds(0.25),
+        &AdaptiveOptions::new(1e-13, 1e-300),
+        |_, t, _| seen.push(t),
+    );
+    match result {
+        Err(Error::StepSizeUnderflow { t, h, h_min, .. }) => {
+            assert!((1.0..=1.101).contains(&t), "t = {t}");
+            assert!(h < h_min);
+        }
+        other => panic!("expected StepSizeUnderflow, got {other:?}"),
+    }
+    assert_eq!(seen, [0.0, 0.25, 0.5, 0.75, 1.0]);
+}

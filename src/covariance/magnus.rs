@@ -81,6 +81,8 @@ pub struct Magnus4 {
     phi: Mat<f64>,
     current: Mat<f64>,
     next: Mat<f64>,
+    /// Evaluations of the system's matrices so far.
+    evaluations: usize,
 }
 
 impl Magnus4 {
@@ -107,6 +109,7 @@ impl Magnus4 {
             phi: z(),
             current: z(),
             next: z(),
+            evaluations: 0,
         })
     }
 
@@ -114,6 +117,13 @@ impl Magnus4 {
     /// correctness (the cache is checked against the system passed to each step).
     pub fn reset(&mut self) {
         self.cached_h = None;
+    }
+
+    /// How many times this stepper has evaluated a system's matrices (`A`, `B`, `W` at one
+    /// time): two per step of a time-varying system, one per change of step size of a
+    /// time-invariant one.
+    pub fn evaluations(&self) -> usize {
+        self.evaluations
     }
 
     /// `Ω₁₁` and `Ω₁₂` from the matrices at the two Gauss nodes (in `first`, `second`).
@@ -163,6 +173,7 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for Magnus4 {
                 self.cached_h == Some(h) && !self.first.evaluate_if_changed(system, t + 0.5 * h)?;
             if !cached {
                 self.cached_h = None;
+                self.evaluations += 1;
                 self.first.evaluate(system, t + 0.5 * h)?;
                 self.disc
                     .compute(self.first.a.as_ref(), self.first.q.as_ref(), h)?;
@@ -170,6 +181,7 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for Magnus4 {
             }
         } else {
             self.cached_h = None;
+            self.evaluations += 2;
             self.first.evaluate(system, t + (0.5 - GAUSS_OFFSET) * h)?;
             self.second.evaluate(system, t + (0.5 + GAUSS_OFFSET) * h)?;
             self.magnus_generator(h);

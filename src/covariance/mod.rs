@@ -24,10 +24,16 @@
 //! - [`Magnus4`]: the fourth-order Magnus step on the Van Loan generator (two Gauss nodes,
 //!   one commutator, one structured block exponential); exact for time-invariant systems.
 //!
+//! [`AdaptiveMagnus`] (or [`propagate_adaptive`]) chooses the steps itself: `Magnus4` steps
+//! with a step-doubling error estimate, relative and absolute tolerances on `K`, a PI
+//! controller, steps landing on observation times and breakpoints, and the observer shape of
+//! [`propagate`].
+//!
 //! Every stepper allocates only in its constructor, keeps `K` exactly symmetric, caches
 //! factorizations for systems that declare themselves time-invariant, and returns
 //! [`Error::NonFinite`](crate::Error::NonFinite) instead of a NaN.
 
+mod adaptive;
 mod driver;
 mod exponential;
 mod guard;
@@ -37,6 +43,9 @@ mod stationary;
 mod theta;
 
 pub use crate::time::{Schedule, Stepper, TimeGrid};
+pub use adaptive::{
+    AdaptiveMagnus, AdaptiveOptions, AdaptiveStats, ObservationError, propagate_adaptive,
+};
 pub use driver::{StdHistory, StdRecorder, output_std, propagate};
 pub use exponential::Exponential;
 pub use magnus::Magnus4;

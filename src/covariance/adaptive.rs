@@ -1,0 +1,488 @@
+//! Adaptive covariance propagation: the fourth-order Magnus step with a step-doubling error
+//! estimate and a PI step-size controller.
+//!
+//! **Error estimate.** Each attempted step from `t` of size `h` takes one [`Magnus4`] step of
+//! size `h` (`K_h`) and two of size `h/2` (`K_{h/2}`). For a method of order `p = 4` the local
+//! errors are `C h⁵` and `2 C (h/2)⁵`, so Richardson's argument gives the error of the
+//! two-half-step result,
+//!
+//! $$ \Delta = \frac{K_{h/2} - K_h}{2^p - 1}, \qquad p = 4, $$
+//!
+//! asymptotically correct (not merely an upper bound) and exactly zero for time-invariant
+//! systems, where both are exact. The accepted result is `K_{h/2}` itself, not the
+//! extrapolation `K_{h/2} + Δ`: it is a composition of Magnus steps, so it keeps their
+//! positivity (see [`Magnus4`]).
+//!
+//! **Error norm.** Relative and absolute tolerances on `K`, scaled by the state's standard
+//! deviations (the larger of the values at the two ends of the step):
+//!
+//! $$ \mathrm{err} = \max_{ij} \frac{|\Delta_{ij}|}{\mathrm{atol} + \mathrm{rtol}\,\sqrt{K_{ii} K_{jj}}} ; $$
+//!
+//! the step is accepted if `err ≤ 1`.
+//!
+//! **Tolerance proportionality.** Holding every local error to `tol` makes the global error
+//! grow like `N · tol` with `N ∝ tol^{-1/(p+1)}` steps, i.e. like `tol^{4/5}`: measured over
+//! random time-varying problems, the ratio actual/requested error rose from ≈ 0.5 at
+//! `tol = 10⁻⁴` to ≈ 12 at `10⁻⁹`. So (as Radau5 transforms its tolerances) the local norm
+//! uses `f · rtol` and `f · atol` with `f = min(1, (rtol/10⁻⁴)^{1/4})`; the global error is
+//! then proportional to the requested tolerance.
+//!
+//! **Controller.** The PI controller of Gustafsson (in the form of Hairer & Wanner, *Solving
+//! ODEs II*, IV.2), with `k = p + 1 = 5`:
+//!
+//! $$ h_{\text{new}} = h \cdot \min\!\big(5, \max(0.2,\ 0.9\, \mathrm{err}_n^{-0.7/k}\, \mathrm{err}_{n-1}^{0.4/k})\big) ; $$
+//!
+//! after a rejection the step shrinks by the factor `0.9 err^{-1/k}` clamped to `[0.2, 0.9]`,
+//! and the step following a rejection does not grow.
+//! A step that leaves the positive semidefinite cone ([`Error::LostPositivity`], possible for
+//! large steps of a time-varying system) or whose result is not finite (an overflowing
+//! exponential of a too large step) is rejected and retried at a quarter of the size; if that
+//! goes on below the resolution of the time axis, the run stops with
+//! [`Error::StepSizeUnderflow`] naming the time and the cause.
+//!
+//! **Stops.** Steps land exactly on every observation time, on every user breakpoint (a time
+//! at which the system is not smooth, e.g. a kink of a
+//! [`PiecewiseLinearSpeed`](crate::excitation::PiecewiseLinearSpeed) profile — these are not
+//! detected automatically; pass them in [`AdaptiveOptions::breakpoints`]) and on the end
+//! time; no step straddles a breakpoint.
+
+use super::{CovarianceSolver, Magnus4, Schedule, TimeGrid};
+use crate::error::{Error, Result};
+use crate::{LinearSystem, check};
+use faer::{Mat, MatMut, MatRef};
+
+/// Order of the stepper the estimate is built for.
+const ORDER: i32 = 4;
+/// Safety factor of the controller.
+const SAFETY: f64 = 0.9;
+/// Largest and smallest step-size ratio per step.
+const GROW_MAX: f64 = 5.0;
+const SHRINK_MAX: f64 = 0.2;
+/// The relative tolerance up to which the local error is held to the requested tolerance
+/// itself; tighter ones are tightened further (tolerance proportionality).
+const TOL_REFERENCE: f64 = 1e-4;
+/// Smallest admissible relative tolerance (round-off makes smaller ones unreachable).
+const RTOL_MIN: f64 = 1e-13;
+
+/// Tolerances and stops of an adaptive run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AdaptiveOptions {
+    /// Relative tolerance on `K_ij` in units of `√(K_ii K_jj)`.
+    pub rtol: f64,
+    /// Absolute tolerance on `K_ij` (in the units of `K`).
+    pub atol: f64,
+    /// The first step to try (default: from the size of `A(t₀)` and the tolerance).
+    pub initial_step: Option<f64>,
+    /// The largest step (default: the whole run).
+    pub max_step: Option<f64>,
+    /// Times at which the system is not smooth; steps land on them and never straddle them.
+    pub breakpoints: Vec<f64>,
+}
+
+impl AdaptiveOptions {
+    /// Relative tolerance `rtol` and absolute tolerance `atol`, no breakpoints.
+    pub fn new(rtol: f64, atol: f64) -> Self {
+        Self {
+            rtol,
+            atol,
+            initial_step: None,
+            max_step: None,
+            breakpoints: Vec::new(),
+        }
+    }
+
+    /// With these breakpoints (any order).
+    pub fn with_breakpoints(mut self, breakpoints: Vec<f64>) -> Self {
+        self.breakpoints = breakpoints;
+        self
+    }
+
+    /// With this first step.
+    pub fn with_initial_step(mut self, h: f64) -> Self {
+        self.initial_step = Some(h);
+        self
+    }
+
+    /// With this largest step.
+    pub fn with_max_step(mut self, h: f64) -> Self {
+        self.max_step = Some(h);
+        self
+    }
+
+    fn validate(&self, t0: f64, t_end: f64) -> Result<()> {
+        check::positive("relative tolerance rtol", self.rtol)?;
+        check::positive("absolute tolerance atol", self.atol)?;
+        if self.rtol < RTOL_MIN {
+            return Err(Error::OutOfRange {
+                what: "relative tolerance rtol (below round-off)",
+                value: self.rtol,
+                min: RTOL_MIN,
+                max: f64::INFINITY,
+            });
+        }
+        if let Some(h) = self.initial_step {
+            check::positive("initial step", h)?;
+        }
+        if let Some(h) = self.max_step {
+            check::positive("largest step", h)?;
+        }
+        for &b in &self.breakpoints {
+            if !(b >= t0 && b <= t_end) {
+                return Err(Error::OutOfRange {
+                    what: "breakpoint",
+                    value: b,
+                    min: t0,
+                    max: t_end,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The error estimate at one observation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObservationError {
+    /// Observation time.
+    pub t: f64,
+    /// Scaled error norm (≤ 1) of the accepted step that ended at `t` (0 at the start).
+    pub last_step: f64,
+    /// Sum of the local error estimates `max_ij |Δ_ij|` of all accepted steps up to `t`, in
+    /// the units of `K`: a bound on the global error that ignores the damping of earlier
+    /// errors by the system (so usually far above the actual error).
+    pub accumulated: f64,
+}
+
+/// Statistics of an adaptive run.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AdaptiveStats {
+    /// Accepted steps (each made of two half steps).
+    pub accepted: usize,
+    /// Rejected step attempts.
+    pub rejected: usize,
+    /// Evaluations of the system's matrices (`A`, `B`, `W` at one time).
+    pub evaluations: usize,
+    /// The error estimate at each observation, in time order.
+    pub observations: Vec<ObservationError>,
+}
+
+/// The adaptive propagator: [`Magnus4`] steps, step-doubling error estimate, PI controller
+/// (see the [module notes](self)). Holds all workspaces; a run allocates only its list of
+/// observation times and its statistics.
+///
+/// ```
+/// use faer::{mat, Mat};
+/// use randvib::covariance::{AdaptiveMagnus, AdaptiveOptions, Schedule};
+/// use randvib::StateSpace;
+/// let sys = StateSpace::new(mat![[-1.0]], mat![[1.0]], mat![[2.0]])?;
+/// let mut k = Mat::<f64>::zeros(1, 1);
+/// let mut seen = Vec::new();
+/// let stats = AdaptiveMagnus::new(&sys)?.propagate(
+///     &sys, 0.0, 4.0, k.as_mut(), &Schedule::EverySeconds(1.0),
+///     &AdaptiveOptions::new(1e-8, 1e-12), |_, t, k| seen.push((t, k[(0, 0)])))?;
+/// assert_eq!(seen.iter().map(|v| v.0).collect::<Vec<_>>(), [0.0, 1.0, 2.0, 3.0, 4.0]);
+/// assert!((seen[4].1 - (1.0 - (-8.0f64).exp())).abs() < 1e-12);
+/// assert_eq!(stats.observations.len(), 5);
+/// # Ok::<(), randvib::Error>(())
+/// ```
+pub struct AdaptiveMagnus {
+    n: usize,
+    stepper: Magnus4,
+    full: Mat<f64>,
+    half: Mat<f64>,
+    current: Mat<f64>,
+}
+
+/// Outcome of one attempted step.
+enum Attempt {
+    /// Scaled error norm and `max |Δ|`.
+    Done(f64, f64),
+    /// The step left the positive semidefinite cone.
+    LostPositivity,
+    /// The step's result (or the system within the step) was not finite.
+    NonFinite,
+}
+
+impl AdaptiveMagnus {
+    /// An adaptive propagator for `system`.
+    ///
+    /// # Errors
+    /// As [`Magnus4::new`].
+    pub fn new<S: LinearSystem + ?Sized>(system: &S) -> Result<Self> {
+        let n = system.state_dim();
+        Ok(Self {
+            n,
+            stepper: Magnus4::new(system)?,
+            full: Mat::zeros(n, n),
+            half: Mat::zeros(n, n),
+            current: Mat::zeros(n, n),
+        })
+    }
+
+    /// Propagates the covariance in `k` from `t0` to `t_end`, calling
+    /// `observer(index, t, k)` at the times `schedule` selects (`index` counts the
+    /// observations). Steps land exactly on every observation time. On return `k` holds
+    /// `K(t_end)`; on an error it holds the covariance at the last accepted time, and every
+    /// observation before it has been delivered.
+    ///
+    /// # Errors
+    /// [`Error::NonPositive`] for non-positive or non-finite tolerances or step limits, or
+    /// `t_end ≤ t0`; [`Error::OutOfRange`] for an `rtol` below 10⁻¹³, a breakpoint or an
+    /// observation time outside `[t0, t_end]`; [`Error::Incompatible`] for
+    /// [`Schedule::EverySteps`] (an adaptive run has no grid); the checks of `K(0)` of
+    /// [`propagate`](super::propagate); [`Error::StepSizeUnderflow`] naming the time when the
+    /// tolerance cannot be met with a resolvable step; and the stepper's errors.
+    #[allow(clippy::too_many_arguments)]
+    pub fn propagate<S, O>(
+        &mut self,
+        system: &S,
+        t0: f64,
+        t_end: f64,
+        k: MatMut<'_, f64>,
+        schedule: &Schedule,
+        options: &AdaptiveOptions,
+        mut observer: O,
+    ) -> Result<AdaptiveStats>
+    where
+        S: LinearSystem + ?Sized,
+        O: FnMut(usize, f64, MatRef<'_, f64>),
+    {
+        let mut k = k;
+        check::finite("start time t0", t0)?;
+        check::finite("end time", t_end)?;
+        check::positive("duration t_end − t0", t_end - t0)?;
+        options.validate(t0, t_end)?;
+        let n = self.n;
+        check::shape("initial covariance K(0)", k.as_ref(), n, n)?;
+        check::psd("initial covariance K(0)", k.as_ref())?;
+        if let Schedule::EverySteps(_) = schedule {
+            return Err(Error::Incompatible {
+                what: "Schedule::EverySteps in an adaptive run",
+                hint: "an adaptive run has no grid steps: use Schedule::EverySeconds, Schedule::Times or Schedule::End",
+            });
+        }
+        let span = t_end - t0;
+        let times = schedule.times(&TimeGrid::spanning(t0, t_end, span)?)?;
+        // Stops: observation times, breakpoints and the end, sorted and distinct.
+        let mut stops: Vec<f64> = times
+            .iter()
+            .copied()
+            .chain(options.breakpoints.iter().copied())
+            .filter(|&s| s > t0)
+            .chain(std::iter::once(t_end))
+            .map(|s| s.min(t_end))
+            .collect();
+        stops.sort_by(f64::total_cmp);
+        stops.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * span);
+
+        let mut stats = AdaptiveStats {
+            observations: Vec::with_capacity(times.len()),
+            ..AdaptiveStats::default()
+        };
+        let evaluations_before = self.stepper.evaluations();
+        let tol_match = 1e-9 * span;
+        let mut next_obs = 0;
+        let mut accumulated = 0.0;
+        // Observations at the start.
+        while next_obs < times.len() && times[next_obs] <= t0 + tol_match {
+            observer(next_obs, times[next_obs], k.as_ref());
+            stats.observations.push(ObservationError {
+                t: times[next_obs],
+                last_step: 0.0,
+                accumulated: 0.0,
+            });
+            next_obs += 1;
+        }
+
+        // Tolerance proportionality: the controller holds the local error of each step to
+        // `f · tol` with `f = min(1, (rtol/10⁻⁴)^{1/4})`, so that the global error, which
+        // grows like the local tolerance to the power p/(p+1) = 4/5 over a run, is
+        // proportional to the requested tolerance (module notes).
+        let f = (options.rtol / TOL_REFERENCE).powf(0.25).min(1.0);
+        let (rtol, atol) = (f * options.rtol, f * options.atol);
+        let h_max = options.max_step.unwrap_or(span).min(span);
+        let mut h = match options.initial_step {
+            Some(h) => h,
+            None => self.initial_step(system, t0, span, options.rtol)?,
+        }
+        .min(h_max);
+        let mut t = t0;
+        let mut err_prev = 1e-4f64;
+        let mut rejected_last = false;
+        for &stop in &stops {
+            while t < stop {
+                let h_min = 1e3 * f64::EPSILON * t.abs().max(span);
+                let remaining = stop - t;
+                // Land on the stop: stretch by up to 10 %, or halve the remainder rather than
+                // leave a sliver.
+                let (h_try, lands) = if h * 1.1 >= remaining {
+                    (remaining, true)
+                } else if 2.0 * h > remaining {
+                    (0.5 * remaining, false)
+                } else {
+                    (h, false)
+                };
+                let attempt = self.attempt(system, t, h_try, k.as_ref(), rtol, atol)?;
+                let (err, delta, failure) = match attempt {
+                    Attempt::Done(err, delta) => (err, delta, None),
+                    Attempt::LostPositivity => (
+                        f64::INFINITY,
+                        f64::INFINITY,
+                        Some("the steps keep leaving the positive semidefinite cone"),
+                    ),
+                    Attempt::NonFinite => (
+                        f64::INFINITY,
+                        f64::INFINITY,
+                        Some(
+                            "the step's result is not finite: the system is not finite there, or its exponential overflows",
+                        ),
+                    ),
+                };
+                if err <= 1.0 {
+                    stats.accepted += 1;
+                    accumulated += delta;
+                    t = if lands { stop } else { t + h_try };
+                    k.copy_from(&self.half);
+                    // PI controller.
+                    let e = err.max(1e-10);
+                    let k5 = (ORDER + 1) as f64;
+                    let mut fac = SAFETY * e.powf(-0.7 / k5) * err_prev.powf(0.4 / k5);
+                    fac = fac.clamp(SHRINK_MAX, GROW_MAX);
+                    if rejected_last {
+                        fac = fac.min(1.0);
+                    }
+                    err_prev = e.max(1e-4);
+                    rejected_last = false;
+                    // A step shortened to land on a stop does not shrink the controller's
+                    // proposal.
+                    h = if h_try < h {
+                        h.max(h_try * fac)
+                    } else {
+                        h_try * fac
+                    }
+                    .min(h_max);
+                    while next_obs < times.len() && times[next_obs] <= t + tol_match {
+                        observer(next_obs, times[next_obs], k.as_ref());
+                        stats.observations.push(ObservationError {
+                            t: times[next_obs],
+                            last_step: err,
+                            accumulated,
+                        });
+                        next_obs += 1;
+                    }
+                } else {
+                    stats.rejected += 1;
+                    rejected_last = true;
+                    let fac = if err.is_finite() {
+                        (SAFETY * err.powf(-1.0 / (ORDER + 1) as f64)).clamp(SHRINK_MAX, SAFETY)
+                    } else {
+                        0.25
+                    };
+                    h = h_try * fac;
+                    if h < h_min {
+                        stats.evaluations = self.stepper.evaluations() - evaluations_before;
+                        return Err(Error::StepSizeUnderflow {
+                            t,
+                            h,
+                            h_min,
+                            cause: failure
+                                .unwrap_or("the error estimate stays above the tolerance"),
+                        });
+                    }
+                }
+            }
+        }
+        stats.evaluations = self.stepper.evaluations() - evaluations_before;
+        Ok(stats)
+    }
+
+    /// One attempted step: `full` ← one step of `h`, `half` ← two of `h/2`; the scaled norm
+    /// of `Δ = (half − full)/15`.
+    fn attempt<S: LinearSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        h: f64,
+        k: MatRef<'_, f64>,
+        rtol: f64,
+        atol: f64,
+    ) -> Result<Attempt> {
+        self.current.copy_from(k);
+        self.full.copy_from(k);
+        self.half.copy_from(k);
+        let results = [
+            self.stepper.step(system, t, h, self.full.as_mut()),
+            self.stepper.step(system, t, 0.5 * h, self.half.as_mut()),
+        ];
+        for r in results {
+            match r {
+                Ok(()) => {}
+                Err(Error::LostPositivity { .. }) => return Ok(Attempt::LostPositivity),
+                Err(Error::NonFinite { .. }) => return Ok(Attempt::NonFinite),
+                Err(e) => return Err(e),
+            }
+        }
+        match self
+            .stepper
+            .step(system, t + 0.5 * h, 0.5 * h, self.half.as_mut())
+        {
+            Ok(()) => {}
+            Err(Error::LostPositivity { .. }) => return Ok(Attempt::LostPositivity),
+            Err(Error::NonFinite { .. }) => return Ok(Attempt::NonFinite),
+            Err(e) => return Err(e),
+        }
+        let n = self.n;
+        let scale = 1.0 / ((1i32 << ORDER) - 1) as f64;
+        let (mut err, mut delta) = (0.0f64, 0.0f64);
+        for j in 0..n {
+            let sj = self.current[(j, j)].abs().max(self.half[(j, j)].abs());
+            for i in j..n {
+                let si = self.current[(i, i)].abs().max(self.half[(i, i)].abs());
+                let d = (self.half[(i, j)] - self.full[(i, j)]).abs() * scale;
+                delta = delta.max(d);
+                err = err.max(d / (atol + rtol * (si * sj).sqrt()));
+            }
+        }
+        if !err.is_finite() {
+            return Ok(Attempt::NonFinite);
+        }
+        Ok(Attempt::Done(err, delta))
+    }
+
+    /// A first step from the size of `A(t0)`: `‖A h‖ ≈ rtol^{1/5}`, within the run.
+    fn initial_step<S: LinearSystem + ?Sized>(
+        &self,
+        system: &S,
+        t0: f64,
+        span: f64,
+        rtol: f64,
+    ) -> Result<f64> {
+        let mut a = Mat::<f64>::zeros(self.n, self.n);
+        system.drift_into(t0, a.as_mut());
+        check::finite_mat("drift A(t0)", a.as_ref())?;
+        let norm = check::max_abs(a.as_ref()) * self.n as f64;
+        let h = rtol.powf(1.0 / (ORDER + 1) as f64) / norm.max(f64::MIN_POSITIVE);
+        Ok(h.min(0.01 * span).max(1e-6 * span))
+    }
+}
+
+/// Convenience: [`AdaptiveMagnus::propagate`] with a propagator built for `system`.
+///
+/// # Errors
+/// As [`AdaptiveMagnus::new`] and [`AdaptiveMagnus::propagate`].
+#[allow(clippy::too_many_arguments)]
+pub fn propagate_adaptive<S, O>(
+    system: &S,
+    t0: f64,
+    t_end: f64,
+    k: MatMut<'_, f64>,
+    schedule: &Schedule,
+    options: &AdaptiveOptions,
+    observer: O,
+) -> Result<AdaptiveStats>
+where
+    S: LinearSystem + ?Sized,
+    O: FnMut(usize, f64, MatRef<'_, f64>),
+{
+    AdaptiveMagnus::new(system)?.propagate(system, t0, t_end, k, schedule, options, observer)
+}
