@@ -4,9 +4,13 @@
 //!
 //! ```sh
 //! cargo run --release --example paper -- [--model frozen|exact] [--init zero|stationary]
-//!     [--solver crank-nicolson|exponential] [--dt SECONDS] [--track low|high]
-//!     [--duration SECONDS] [--out DIR] [--compare]
+//!     [--solver crank-nicolson|exponential|adaptive] [--dt SECONDS] [--rtol R] [--atol A]
+//!     [--track low|high] [--duration SECONDS] [--out DIR] [--compare]
 //! ```
+//!
+//! `--solver adaptive` chooses its own steps (fourth-order Magnus with error control) to meet
+//! `--rtol` (default 1e-6) and `--atol` (default 1e-14, in the units of K) instead of using
+//! `--dt`; the defaults meet 1e-6 relative on every output for t ≥ 1 s.
 //!
 //! `--compare` also runs the other moving-input model and prints the largest relative
 //! difference. The last stdout line is `elapsed_s: X`, the wall time of the covariance
@@ -17,8 +21,8 @@ mod common;
 use common::cli::{half_second_times, model_name, moving_input, positive_seconds, write_std_csv};
 use faer::Mat;
 use randvib::covariance::{
-    CovarianceSolver, CrankNicolson, Exponential, Schedule, StdHistory, TimeGrid, output_std,
-    stationary_covariance,
+    AdaptiveOptions, CovarianceSolver, CrankNicolson, Exponential, Schedule, StdHistory,
+    StdRecorder, TimeGrid, output_std, propagate_adaptive, stationary_covariance,
 };
 use randvib::excitation::{IrregularityLevel, MovingInput};
 use randvib::vehicles::{PaperModel, TwoMassVehicle, paper_case};
@@ -27,15 +31,38 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 const USAGE: &str = "usage: paper [--model frozen|exact] [--init zero|stationary] \
-[--solver crank-nicolson|exponential] [--dt SECONDS] [--track low|high] [--duration SECONDS] \
-[--out DIR] [--compare]";
+[--solver crank-nicolson|exponential|adaptive] [--dt SECONDS] [--rtol R] [--atol A] \
+[--track low|high] [--duration SECONDS] [--out DIR] [--compare]";
+
+/// Default tolerances of `--solver adaptive` (they meet 1e-6 relative on the paper's outputs).
+const DEFAULT_RTOL: f64 = 1e-6;
+const DEFAULT_ATOL: f64 = 1e-14;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Solver {
+    CrankNicolson,
+    Exponential,
+    Adaptive,
+}
+
+impl Solver {
+    fn name(self) -> &'static str {
+        match self {
+            Solver::CrankNicolson => "crank-nicolson",
+            Solver::Exponential => "exponential",
+            Solver::Adaptive => "adaptive",
+        }
+    }
+}
 
 #[derive(Clone, Debug)]
 struct Options {
     model: MovingInput,
     stationary_start: bool,
-    exponential: bool,
+    solver: Solver,
     dt: f64,
+    rtol: f64,
+    atol: f64,
     level: IrregularityLevel,
     duration: f64,
     out: PathBuf,
@@ -46,8 +73,10 @@ fn parse(args: &[String]) -> Result<Options, String> {
     let mut o = Options {
         model: MovingInput::Exact,
         stationary_start: false,
-        exponential: false,
+        solver: Solver::CrankNicolson,
         dt: 1e-3,
+        rtol: DEFAULT_RTOL,
+        atol: DEFAULT_ATOL,
         level: IrregularityLevel::Low,
         duration: 120.0,
         out: PathBuf::from("target/paper"),
@@ -75,12 +104,13 @@ fn parse(args: &[String]) -> Result<Options, String> {
                 }
             }
             "--solver" => {
-                o.exponential = match value.as_str() {
-                    "crank-nicolson" => false,
-                    "exponential" => true,
+                o.solver = match value.as_str() {
+                    "crank-nicolson" => Solver::CrankNicolson,
+                    "exponential" => Solver::Exponential,
+                    "adaptive" => Solver::Adaptive,
                     v => {
                         return Err(format!(
-                            "--solver must be crank-nicolson or exponential, not `{v}`"
+                            "--solver must be crank-nicolson, exponential or adaptive, not `{v}`"
                         ));
                     }
                 }
@@ -94,6 +124,8 @@ fn parse(args: &[String]) -> Result<Options, String> {
             }
             "--dt" => o.dt = positive_seconds("--dt", value)?,
             "--duration" => o.duration = positive_seconds("--duration", value)?,
+            "--rtol" => o.rtol = positive_number("--rtol", value)?,
+            "--atol" => o.atol = positive_number("--atol", value)?,
             "--out" => o.out = PathBuf::from(value),
             f => return Err(format!("unknown flag `{f}`")),
         }
@@ -107,6 +139,14 @@ fn parse(args: &[String]) -> Result<Options, String> {
     Ok(o)
 }
 
+/// Parses a strictly positive, finite number for `flag`.
+fn positive_number(flag: &str, value: &str) -> Result<f64, String> {
+    match value.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("{flag} must be a positive number, not `{value}`")),
+    }
+}
+
 /// Runs the covariance propagation; returns the history every 0.5 s and the wall time.
 fn run(o: &Options, model: MovingInput) -> Result<(StdHistory, f64), randvib::Error> {
     let system: PaperModel = paper_case(model, o.level)?;
@@ -118,7 +158,23 @@ fn run(o: &Options, model: MovingInput) -> Result<(StdHistory, f64), randvib::Er
     };
     let grid = TimeGrid::spanning(0.0, o.duration, o.dt)?;
     let times = half_second_times(grid.t_end());
-    let mut solver: Box<dyn CovarianceSolver<PaperModel>> = if o.exponential {
+    if o.solver == Solver::Adaptive {
+        let mut k = k0;
+        let mut rec = StdRecorder::new(&system, n)?;
+        let options = AdaptiveOptions::new(o.rtol, o.atol);
+        let start = Instant::now();
+        propagate_adaptive(
+            &system,
+            0.0,
+            grid.t_end(),
+            k.as_mut(),
+            &Schedule::Times(times),
+            &options,
+            |_, t, k| rec.record(t, k),
+        )?;
+        return Ok((rec.into_history(), start.elapsed().as_secs_f64()));
+    }
+    let mut solver: Box<dyn CovarianceSolver<PaperModel>> = if o.solver == Solver::Exponential {
         Box::new(Exponential::new(&system)?)
     } else {
         Box::new(CrankNicolson::new(&system)?)
@@ -153,10 +209,10 @@ fn write_figure(
             "high"
         },
         model_name(o.model),
-        if o.exponential {
-            "exponential"
-        } else {
-            "Crank–Nicolson"
+        match o.solver {
+            Solver::CrankNicolson => "Crank–Nicolson",
+            Solver::Exponential => "exponential",
+            Solver::Adaptive => "adaptive Magnus-4",
         },
     );
     panels(
@@ -227,8 +283,13 @@ fn main() -> ExitCode {
         return ExitCode::FAILURE;
     }
     let steps = (o.duration / o.dt).round();
+    let stepping = if o.solver == Solver::Adaptive {
+        format!("rtol = {}, atol = {}", o.rtol, o.atol)
+    } else {
+        format!("dt = {} s, {steps} steps", o.dt)
+    };
     println!(
-        "paper case: {} model, K(0) {}, {} solver, dt = {} s, {} steps, track {}",
+        "paper case: {} model, K(0) {}, {} solver, {stepping}, track {}",
         if matches!(o.model, MovingInput::Exact) {
             "exact (time transformation, model X)"
         } else {
@@ -239,13 +300,7 @@ fn main() -> ExitCode {
         } else {
             "= 0"
         },
-        if o.exponential {
-            "exponential"
-        } else {
-            "crank-nicolson"
-        },
-        o.dt,
-        steps,
+        o.solver.name(),
         if matches!(o.level, IrregularityLevel::Low) {
             "low (A = 4.032e-7)"
         } else {

@@ -576,3 +576,86 @@ fn adaptive_reports_step_size_underflow_with_earlier_observations_delivered() {
     }
     assert_eq!(seen, [0.0, 0.25, 0.5, 0.75, 1.0]);
 }
+
+// ---------------------------------------------------------------------------------------
+// The paper's run against the independent reference.
+
+use randvib::covariance::{StdHistory, StdRecorder, stationary_covariance};
+use randvib::excitation::{IrregularityLevel, MovingInput};
+use randvib::vehicles::{PaperModel, paper_case};
+
+const PAPER_REFERENCE: &str = include_str!("reference/paper_reference.csv");
+
+fn paper_reference(model: &str, init: &str) -> Vec<(f64, [f64; 7])> {
+    PAPER_REFERENCE
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("model"))
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0] == model && f[1] == init).then(|| {
+                let mut v = [0.0; 7];
+                for (j, x) in f[3..].iter().enumerate() {
+                    v[j] = x.parse().unwrap();
+                }
+                (f[2].parse().unwrap(), v)
+            })
+        })
+        .collect()
+}
+
+fn paper_adaptive(
+    model: MovingInput,
+    stationary: bool,
+    options: &AdaptiveOptions,
+) -> (StdHistory, randvib::covariance::AdaptiveStats) {
+    let sys: PaperModel = paper_case(model, IrregularityLevel::Low).unwrap();
+    let mut k = if stationary {
+        stationary_covariance(&sys, 0.0).unwrap()
+    } else {
+        Mat::zeros(6, 6)
+    };
+    let mut rec = StdRecorder::new(&sys, 6).unwrap();
+    let stats = propagate_adaptive(
+        &sys,
+        0.0,
+        120.0,
+        k.as_mut(),
+        &Schedule::EverySeconds(0.5),
+        options,
+        |_, t, k| rec.record(t, k),
+    )
+    .unwrap();
+    (rec.into_history(), stats)
+}
+
+fn worst_paper_error(h: &StdHistory, reference: &[(f64, [f64; 7])]) -> f64 {
+    assert_eq!(h.times.len(), reference.len());
+    let mut worst = 0.0f64;
+    for ((t, r), (t2, row)) in reference.iter().zip(h.times.iter().zip(&h.std)) {
+        assert!((t - t2).abs() < 1e-9);
+        if *t >= 1.0 {
+            for j in 0..7 {
+                worst = worst.max((row[j] - r[j]).abs() / r[j]);
+            }
+        }
+    }
+    worst
+}
+
+/// The paper's run (both models, both initial conditions, 120 s) at the example's default
+/// tolerances (`rtol = 1e-6`, `atol = 1e-14`): every output std within 1e-6 relative of the
+/// independent reference for t ≥ 1 s.
+#[test]
+fn paper_case_adaptive_matches_independent_reference() {
+    for (model, mname) in [(MovingInput::Frozen, "F"), (MovingInput::Exact, "X")] {
+        for (stationary, iname) in [(false, "zero"), (true, "stationary")] {
+            let (h, s) = paper_adaptive(model, stationary, &AdaptiveOptions::new(1e-6, 1e-14));
+            let worst = worst_paper_error(&h, &paper_reference(mname, iname));
+            println!(
+                "adaptive, model {mname}, K(0) {iname}: worst relative error {worst:.3e} ({} accepted, {} rejected, {} evaluations)",
+                s.accepted, s.rejected, s.evaluations
+            );
+            assert!(worst <= 1e-6, "model {mname} init {iname}: {worst:e}");
+        }
+    }
+}

@@ -1,0 +1,134 @@
+//! Adaptive covariance propagation (fourth-order Magnus, step-doubling error control):
+//!
+//! - `adaptive/paper_X_zero`, `adaptive/paper_F_zero`: the paper's whole 120 s run (model X
+//!   or F, K(0) = 0) at the example's default tolerances `rtol = 1e-6`, `atol = 1e-14`
+//!   (which meet 1e-6 relative on every output for t ≥ 1 s, see tests/adaptive.rs), observed
+//!   every 0.5 s like `examples/paper.rs`;
+//! - `adaptive/ltv/{6,50}`: a seeded random stable time-varying system over 10 s at
+//!   `rtol = 1e-6`, `atol = 1e-12`, K(0) = 0, observed at the end.
+//!
+//! Compare with `paper_run/*` (fixed steps) and `benches/reference/scipy_dop853.py`.
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use faer::{Mat, MatMut};
+use randvib::LinearSystem;
+use randvib::covariance::{AdaptiveMagnus, AdaptiveOptions, Schedule};
+use randvib::excitation::{IrregularityLevel, MovingInput};
+use randvib::vehicles::paper_case;
+use std::hint::black_box;
+use std::time::Duration;
+
+/// `A(t) = A₀ + 0.5 sin(t) E` (A₀ skew part minus the identity, so stable), `B` one column.
+struct Ltv {
+    a0: Mat<f64>,
+    e: Mat<f64>,
+    b: Mat<f64>,
+}
+
+impl Ltv {
+    fn new(n: usize) -> Self {
+        let mut state = 0x2545_F491_4F6C_DD1Du64 ^ n as u64;
+        let mut rnd = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let s = Mat::from_fn(n, n, |_, _| rnd());
+        let a0 = Mat::from_fn(n, n, |i, j| {
+            s[(i, j)] - s[(j, i)] - if i == j { 1.0 } else { 0.0 }
+        });
+        let e = Mat::from_fn(n, n, |_, _| rnd() / n as f64);
+        let b = Mat::from_fn(n, 1, |_, _| rnd());
+        Self { a0, e, b }
+    }
+}
+
+impl LinearSystem for Ltv {
+    fn state_dim(&self) -> usize {
+        self.a0.nrows()
+    }
+    fn noise_dim(&self) -> usize {
+        1
+    }
+    fn drift_into(&self, t: f64, mut a: MatMut<'_, f64>) {
+        let s = 0.5 * t.sin();
+        for j in 0..self.a0.ncols() {
+            for i in 0..self.a0.nrows() {
+                a[(i, j)] = self.a0[(i, j)] + s * self.e[(i, j)];
+            }
+        }
+    }
+    fn diffusion_into(&self, _t: f64, mut b: MatMut<'_, f64>) {
+        b.copy_from(&self.b);
+    }
+    fn noise_intensity_into(&self, mut w: MatMut<'_, f64>) {
+        w[(0, 0)] = 1.0;
+    }
+}
+
+fn half_seconds(t_end: f64) -> Vec<f64> {
+    (0..=(2.0 * t_end) as usize)
+        .map(|i| 0.5 * i as f64)
+        .collect()
+}
+
+fn bench_adaptive(c: &mut Criterion) {
+    let mut group = c.benchmark_group("adaptive");
+    group.sample_size(10);
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(4));
+    let paper_options = AdaptiveOptions::new(1e-6, 1e-14);
+    for (id, model) in [
+        ("paper_X_zero", MovingInput::Exact),
+        ("paper_F_zero", MovingInput::Frozen),
+    ] {
+        let system = paper_case(model, IrregularityLevel::Low).unwrap();
+        let schedule = Schedule::Times(half_seconds(120.0));
+        group.bench_function(id, |b| {
+            b.iter(|| {
+                let mut k = Mat::<f64>::zeros(6, 6);
+                let mut last = 0.0;
+                AdaptiveMagnus::new(&system)
+                    .unwrap()
+                    .propagate(
+                        black_box(&system),
+                        0.0,
+                        120.0,
+                        k.as_mut(),
+                        &schedule,
+                        &paper_options,
+                        |_, _, k| last = k[(0, 0)],
+                    )
+                    .unwrap();
+                last
+            })
+        });
+    }
+    let ltv_options = AdaptiveOptions::new(1e-6, 1e-12);
+    for n in [6usize, 50] {
+        let system = Ltv::new(n);
+        group.bench_with_input(BenchmarkId::new("ltv", n), &n, |b, &n| {
+            b.iter(|| {
+                let mut k = Mat::<f64>::zeros(n, n);
+                AdaptiveMagnus::new(&system)
+                    .unwrap()
+                    .propagate(
+                        black_box(&system),
+                        0.0,
+                        10.0,
+                        k.as_mut(),
+                        &Schedule::End,
+                        &ltv_options,
+                        |_, _, _| {},
+                    )
+                    .unwrap();
+                k[(0, 0)]
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_adaptive);
+criterion_main!(benches);
