@@ -659,3 +659,50 @@ fn paper_case_adaptive_matches_independent_reference() {
         }
     }
 }
+
+/// The two routes to `Q_d` of a Magnus step on the paper's model at h = 0.02 s (timing only;
+/// `cargo test --release --test adaptive route_timing -- --ignored --nocapture`): the
+/// structured block exponential (what `Magnus4` uses) against `Φ = e^{Ω₁₁}` plus the Lyapunov
+/// solve `Ω₁₁ X + X Ω₁₁ᵀ + Ω₁₂ = 0`, `Q_d = X − Φ X Φᵀ`.
+#[test]
+#[ignore]
+fn route_timing() {
+    use randvib::SystemMatrices;
+    use randvib::discretize::Discretization;
+    use randvib::linalg::expm::Expm;
+    use randvib::lyapunov::Lyapunov;
+    let sys = paper_case(MovingInput::Exact, IrregularityLevel::Low).unwrap();
+    let mut m = SystemMatrices::for_system(&sys).unwrap();
+    m.evaluate(&sys, 30.0).unwrap();
+    let h = 0.02;
+    let omega = &m.a * h;
+    let omega_q = &m.q * h;
+    let reps = 20_000;
+    let mut disc = Discretization::new(6);
+    let t = std::time::Instant::now();
+    for _ in 0..reps {
+        disc.compute(omega.as_ref(), omega_q.as_ref(), 1.0).unwrap();
+    }
+    let block = t.elapsed().as_secs_f64() / reps as f64;
+    let (mut expm, mut lyap) = (Expm::new(6), Lyapunov::new(6));
+    let (mut phi, mut x) = (Mat::<f64>::zeros(6, 6), Mat::<f64>::zeros(6, 6));
+    let t = std::time::Instant::now();
+    let mut qd = Mat::<f64>::zeros(6, 6);
+    for _ in 0..reps {
+        expm.compute(omega.as_ref(), phi.as_mut()).unwrap();
+        lyap.factor(omega.as_ref()).unwrap();
+        lyap.solve(omega_q.as_ref(), x.as_mut()).unwrap();
+        qd = &x - &phi * &x * phi.transpose();
+    }
+    let route = t.elapsed().as_secs_f64() / reps as f64;
+    let d = max_diff(&qd, &disc.qd().to_owned()) / check_scale(&qd);
+    println!(
+        "block exponential {:.2} µs, exponential + Lyapunov {:.2} µs, relative difference {d:.2e}",
+        block * 1e6,
+        route * 1e6
+    );
+}
+
+fn check_scale(m: &Mat<f64>) -> f64 {
+    max_diff(m, &Mat::zeros(m.nrows(), m.ncols()))
+}
