@@ -166,9 +166,14 @@ pub struct AdaptiveStats {
     pub observations: Vec<ObservationError>,
 }
 
-/// The adaptive propagator: [`Magnus4`] steps, step-doubling error estimate, PI controller
-/// (see the [module notes](self)). Holds all workspaces; a run allocates only its list of
-/// observation times and its statistics.
+/// The adaptive propagator: [`Magnus4`] steps, the step-doubling error estimate
+/// `Δ = (K_{h/2} − K_h)/15` of the two-half-step result (which is the one accepted), the norm
+/// `max_ij |Δ_ij| / (atol + rtol √(K_ii K_jj))` with tolerance proportionality (the local
+/// tolerances are scaled by `min(1, (rtol/10⁻⁴)^{1/4})` so the global error is proportional
+/// to the requested one), a PI step-size controller with rejected-step handling, and steps
+/// landing exactly on observation times and [`AdaptiveOptions::breakpoints`]. See
+/// docs/theory.md §14. Holds all workspaces; a run allocates only its list of observation
+/// times and its statistics.
 ///
 /// ```
 /// use faer::{mat, Mat};

@@ -46,9 +46,21 @@ const GAUSS_OFFSET: f64 = 0.288_675_134_594_812_9;
 /// Coefficient of the commutator, `√3/12`.
 const COMMUTATOR: f64 = 0.144_337_567_297_406_44;
 
-/// The fourth-order Magnus step `K₁ = Φ K₀ Φᵀ + Q_d` (see the [module notes](self)):
-/// two evaluations of the system per step (at the Gauss nodes), four `n × n` products for the
-/// commutators and one structured `2n × 2n` exponential.
+/// The fourth-order Magnus step `K₁ = Φ K₀ Φᵀ + Q_d` on the Van Loan generator
+/// `M(t) = [[A, Q], [0, −Aᵀ]]`: with `A_i`, `Q_i` at the Gauss nodes `t + (1/2 ∓ √3/6) h`,
+///
+/// $$ \Omega_{11} = \tfrac h2 (A_1 + A_2) + \tfrac{\sqrt3}{12} h^2 (A_2 A_1 - A_1 A_2), \quad
+///    \Omega_{12} = \tfrac h2 (Q_1 + Q_2) + \tfrac{\sqrt3}{12} h^2
+///    (A_2 Q_1 + Q_1 A_2^\mathsf T - A_1 Q_2 - Q_2 A_1^\mathsf T), $$
+///
+/// `Φ = e^{Ω₁₁}` and `Q_d = ∫₀¹ e^{Ω₁₁ s} Ω₁₂ e^{Ω₁₁ᵀ s} ds` from one structured block
+/// exponential ([`Discretization`] of the pair `(Ω₁₁, Ω₁₂)` over a unit step). Two
+/// evaluations of the system per step, four `n × n` products, one exponential.
+///
+/// **Positivity.** `K₁ ⪰ 0` whenever `K₀ ⪰ 0` and `Ω₁₂ ⪰ 0` (always for time-invariant
+/// systems). For time-varying systems the commutator can make `Ω₁₂` indefinite where `Q(t)` is
+/// rank deficient and varies fast over the step; the result is then checked and the step
+/// returns [`Error::LostPositivity`] — it never clamps. See docs/theory.md §14.
 ///
 /// Fourth order for smooth time-varying systems, exact for time-invariant ones (`Φ`, `Q_d`
 /// are then computed once per step size and reused while the system passed is unchanged).
