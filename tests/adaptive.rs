@@ -706,3 +706,59 @@ fn route_timing() {
 fn check_scale(m: &Mat<f64>) -> f64 {
     max_diff(m, &Mat::zeros(m.nrows(), m.ncols()))
 }
+
+/// The `adaptive/ltv/{6,50}` bench problem (same construction as benches/adaptive.rs): the
+/// adaptive run at the bench's tolerances (`rtol = 1e-6`, `atol = 1e-12`) is within 1e-6 of
+/// fixed-step Magnus-4 at h = 5e-3, in the norm of the tolerance.
+#[test]
+fn ltv_bench_problem_meets_its_tolerance() {
+    for n in [6usize, 50] {
+        let mut state = 0x2545_F491_4F6C_DD1Du64 ^ n as u64;
+        let mut rnd = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let s = Mat::from_fn(n, n, |_, _| rnd());
+        let a0 = Mat::from_fn(n, n, |i, j| {
+            s[(i, j)] - s[(j, i)] - if i == j { 1.0 } else { 0.0 }
+        });
+        let e = Mat::from_fn(n, n, |_, _| rnd() / n as f64);
+        let b0 = Mat::from_fn(n, 1, |_, _| rnd());
+        let sys = FnSystem::new(
+            n,
+            1,
+            move |t: f64, mut a: MatMut<'_, f64>| {
+                let s = 0.5 * t.sin();
+                for j in 0..n {
+                    for i in 0..n {
+                        a[(i, j)] = a0[(i, j)] + s * e[(i, j)];
+                    }
+                }
+            },
+            move |_t: f64, mut b: MatMut<'_, f64>| b.copy_from(&b0),
+            Mat::identity(1, 1),
+        )
+        .unwrap();
+        let k0 = Mat::<f64>::zeros(n, n);
+        let reference = fixed_history(&sys, &k0, 10.0, 5e-3, 10.0);
+        let mut k = k0.clone();
+        let stats = propagate_adaptive(
+            &sys,
+            0.0,
+            10.0,
+            k.as_mut(),
+            &Schedule::End,
+            &AdaptiveOptions::new(1e-6, 1e-12),
+            |_, _, _| {},
+        )
+        .unwrap();
+        let err = scaled_error(k.as_ref(), &reference[1], 1e-6, 1e-12) * 1e-6;
+        println!(
+            "ltv/{n}: error {err:.3e} in units of √(K_ii K_jj) ({} accepted, {} rejected)",
+            stats.accepted, stats.rejected
+        );
+        assert!(err <= 1e-6, "n = {n}: {err:e}");
+    }
+}
