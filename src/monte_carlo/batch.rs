@@ -5,6 +5,7 @@
 //! they allocate nothing.
 
 use super::LANES;
+use super::path_stats::{LaneStats, StepRows};
 use super::rng::{Xoshiro256pp, Ziggurat};
 use super::scheme::StepEntry;
 use super::stats::Moments;
@@ -13,7 +14,7 @@ use faer::{Col, Mat, MatRef};
 /// A batch of [`LANES`] paths in structure-of-arrays layout (`y[i * LANES + lane]`).
 pub(super) struct Batch {
     pub(super) first: usize,
-    valid: usize,
+    pub(super) valid: usize,
     y: Vec<f64>,
     ynew: Vec<f64>,
     z: Vec<f64>,
@@ -22,6 +23,8 @@ pub(super) struct Batch {
     pub(super) partial: Vec<Moments>,
     /// The first non-finite state met: (state index, lane, value).
     pub(super) bad: Option<(usize, usize, f64)>,
+    /// Path statistics observed at every step (none requested: `None`, no cost).
+    pub(super) stats: Option<LaneStats>,
 }
 
 impl Batch {
@@ -36,6 +39,7 @@ impl Batch {
             rng: Box::new([[0; LANES]; 4]),
             partial: vec![Moments::new(); obs_cap * p],
             bad: None,
+            stats: None,
         }
     }
 
@@ -62,6 +66,13 @@ impl Batch {
             for (w, v) in self.rng.iter_mut().zip(g.s) {
                 w[l] = v;
             }
+        }
+    }
+
+    /// Hands the initial states to the path statistics (if any).
+    pub(super) fn begin_stats(&mut self, rows: &StepRows) {
+        if let Some(ls) = self.stats.as_mut() {
+            ls.begin(rows, &self.y);
         }
     }
 
@@ -93,12 +104,13 @@ impl Batch {
         entries: &[StepEntry],
         cmats: &[Mat<f64>],
         zig: &Ziggurat,
+        rows: Option<&StepRows>,
     ) {
         macro_rules! go {
             ($($k:literal)*) => {
                 match n {
-                    $($k => self.advance_n::<$k>(n, p, entries, cmats, zig),)*
-                    _ => self.advance_n::<0>(n, p, entries, cmats, zig),
+                    $($k => self.advance_n::<$k>(n, p, entries, cmats, zig, rows),)*
+                    _ => self.advance_n::<0>(n, p, entries, cmats, zig, rows),
                 }
             };
         }
@@ -109,8 +121,8 @@ impl Batch {
                     ($($k:literal)*) => {
                         // SAFETY: the CPU supports AVX-512F (checked just above).
                         match n {
-                            $($k => unsafe { self.advance_avx512::<$k>(n, p, entries, cmats, zig) },)*
-                            _ => unsafe { self.advance_avx512::<0>(n, p, entries, cmats, zig) },
+                            $($k => unsafe { self.advance_avx512::<$k>(n, p, entries, cmats, zig, rows) },)*
+                            _ => unsafe { self.advance_avx512::<0>(n, p, entries, cmats, zig, rows) },
                         }
                     };
                 }
@@ -122,8 +134,8 @@ impl Batch {
                     ($($k:literal)*) => {
                         // SAFETY: the CPU supports AVX2 (checked just above).
                         match n {
-                            $($k => unsafe { self.advance_avx2::<$k>(n, p, entries, cmats, zig) },)*
-                            _ => unsafe { self.advance_avx2::<0>(n, p, entries, cmats, zig) },
+                            $($k => unsafe { self.advance_avx2::<$k>(n, p, entries, cmats, zig, rows) },)*
+                            _ => unsafe { self.advance_avx2::<0>(n, p, entries, cmats, zig, rows) },
                         }
                     };
                 }
@@ -146,8 +158,9 @@ impl Batch {
         entries: &[StepEntry],
         cmats: &[Mat<f64>],
         zig: &Ziggurat,
+        rows: Option<&StepRows>,
     ) {
-        self.advance_n::<N>(n, p, entries, cmats, zig)
+        self.advance_n::<N>(n, p, entries, cmats, zig, rows)
     }
 
     /// [`advance_n`](Self::advance_n) compiled for AVX-512F (again without fused
@@ -161,8 +174,9 @@ impl Batch {
         entries: &[StepEntry],
         cmats: &[Mat<f64>],
         zig: &Ziggurat,
+        rows: Option<&StepRows>,
     ) {
-        self.advance_n::<N>(n, p, entries, cmats, zig)
+        self.advance_n::<N>(n, p, entries, cmats, zig, rows)
     }
 
     #[inline(always)]
@@ -173,9 +187,10 @@ impl Batch {
         entries: &[StepEntry],
         cmats: &[Mat<f64>],
         zig: &Ziggurat,
+        rows: Option<&StepRows>,
     ) {
         let n = if N > 0 { N } else { n };
-        for e in entries {
+        for (si, e) in entries.iter().enumerate() {
             let r = e.rank;
             {
                 let z = &mut self.z[..r * LANES];
@@ -211,6 +226,9 @@ impl Batch {
                 }
             }
             std::mem::swap(&mut self.y, &mut self.ynew);
+            if let (Some(ls), Some(rows)) = (self.stats.as_mut(), rows) {
+                ls.step(rows, si, e.t, &self.y);
+            }
             for slot in e.obs.clone() {
                 self.observe(n, p, slot, cmats[slot].as_ref());
             }

@@ -33,6 +33,7 @@ pub struct MonteCarlo {
     pub(super) mean0: Option<Col<f64>>,
     pub(super) cov0: Option<Mat<f64>>,
     pub(super) in_flight: usize,
+    pub(super) path_stats: Option<super::PathStatistics>,
 }
 
 impl MonteCarlo {
@@ -64,6 +65,7 @@ impl MonteCarlo {
             mean0: None,
             cov0: None,
             in_flight: 16_384,
+            path_stats: None,
         })
     }
 

@@ -9,6 +9,7 @@
 
 use super::batch::Batch;
 use super::config::MonteCarlo;
+use super::path_stats::{LaneStats, StepRows};
 use super::rng::Ziggurat;
 use super::scheme::{PathScheme, RANK_RTOL, StepEntry};
 use super::stats::{Ensemble, Snapshot};
@@ -161,6 +162,16 @@ where
     let mut buffer = Vec::with_capacity(CHUNK);
     let zig = Ziggurat::get();
     let mut ens = Ensemble::new(times, p);
+    // Path statistics (none requested: no rows, no lane state, no work in the kernel).
+    let pstats = mc.path_stats.as_ref();
+    let mut rows = match pstats {
+        Some(ps) => {
+            ps.check_outputs(p)?;
+            *ens.path_stats_mut() = ps.empty_results(grid.t0(), grid.t_end());
+            Some(StepRows::new(ps, p, n, CHUNK))
+        }
+        None => None,
+    };
     let total = paths.len();
     let (t0, span) = (grid.t0(), grid.t_end() - grid.t0());
 
@@ -175,6 +186,14 @@ where
         batches.par_iter_mut().for_each(|b| {
             b.initialize(mc.seed, &mean0, &l0, rank0, zig);
         });
+        if let (Some(ps), Some(rw)) = (pstats, rows.as_mut()) {
+            rw.fill_start(outputs, grid.t0())?;
+            let rw = &*rw;
+            batches.par_iter_mut().for_each(|b| {
+                b.stats = Some(LaneStats::new(ps, b.valid, grid.t0(), grid.t_end()));
+                b.begin_stats(rw);
+            });
+        }
         // Hands the snapshots of `obs` to the observer once they are final.
         let mut publish = |ens: &Ensemble, obs: Range<usize>| {
             if last_round {
@@ -222,12 +241,16 @@ where
             for r in results {
                 r?;
             }
+            if let Some(rw) = rows.as_mut() {
+                rw.fill(outputs, steps.iter().map(|s| s.t + s.h))?;
+            }
             // Advance every batch through the chunk.
             let es = &entries[..count];
             let cm = &cmats[..obs.len()];
+            let rw = rows.as_ref();
             batches
                 .par_iter_mut()
-                .for_each(|b| b.advance(n, p, es, cm, zig));
+                .for_each(|b| b.advance(n, p, es, cm, zig, rw));
             for b in &batches {
                 if let Some((row, lane, value)) = b.bad {
                     return Err(Error::NonFinite {
@@ -250,6 +273,15 @@ where
             });
             Ok(())
         })?;
+        if pstats.is_some() {
+            batches.par_iter_mut().for_each(|b| {
+                if let Some(ls) = b.stats.as_mut() {
+                    ls.end();
+                }
+            });
+            let lanes: Vec<&LaneStats> = batches.iter().filter_map(|b| b.stats.as_ref()).collect();
+            ens.path_stats_mut().absorb(&lanes);
+        }
         ens.add_paths((round_end - round_start) as u64);
         round_start = round_end;
         progress(Progress {

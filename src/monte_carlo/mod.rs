@@ -38,7 +38,8 @@
 //! Files: `config` (the [`MonteCarlo`] builder), `engine` (rounds, chunks, rayon, merging),
 //! `scheme` (the exact and Euler–Maruyama steps behind one trait shaped like the covariance
 //! stepper), `batch` (the SIMD batch kernel), `rng` (streams and normals), `stats`
-//! (mergeable moments).
+//! (mergeable moments), `path_stats` (crossings, first passage, maxima and rainflow damage
+//! observed at every step, [`PathStatistics`]).
 //!
 //! ## Confidence interval for the standard deviation
 //! [`Moments::std_dev_ci`]: asymptotic, from the sample kurtosis, on the log scale (valid for
@@ -49,11 +50,16 @@
 mod batch;
 mod config;
 mod engine;
+mod path_stats;
 mod rng;
 mod scheme;
 mod stats;
 
 pub use config::MonteCarlo;
+pub use path_stats::{
+    CrossingStats, FirstPassageStats, MaximumStats, PathResults, PathStatistics, RAINFLOW_CAPACITY,
+    RainflowStats,
+};
 pub use scheme::Scheme;
 pub use stats::{Ensemble, Moments, Snapshot, normal_quantile};
 

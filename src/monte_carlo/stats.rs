@@ -1,5 +1,6 @@
 //! Streaming, mergeable sample moments and the statistics of an ensemble.
 
+use super::path_stats::PathResults;
 use crate::error::{Error, Result};
 
 /// Count, mean and central moment sums `M_k = Σ (x − x̄)^k`, `k = 2, 3, 4`, of a sample.
@@ -281,6 +282,7 @@ impl Snapshot {
 pub struct Ensemble {
     paths: u64,
     snapshots: Vec<Snapshot>,
+    path_stats: PathResults,
 }
 
 impl Ensemble {
@@ -288,7 +290,18 @@ impl Ensemble {
         Self {
             paths: 0,
             snapshots: times.iter().map(|&t| Snapshot::new(t, outputs)).collect(),
+            path_stats: PathResults::default(),
         }
+    }
+
+    pub(crate) fn path_stats_mut(&mut self) -> &mut PathResults {
+        &mut self.path_stats
+    }
+
+    /// The path statistics of the run (empty unless requested with
+    /// [`MonteCarlo::with_path_statistics`](super::MonteCarlo::with_path_statistics)).
+    pub fn path_statistics(&self) -> &PathResults {
+        &self.path_stats
     }
 
     pub(crate) fn add_paths(&mut self, n: u64) {
@@ -313,7 +326,8 @@ impl Ensemble {
     ///
     /// # Errors
     /// [`Error::DimensionMismatch`] if the two have different numbers of observation times or
-    /// outputs; [`Error::InvalidModel`] if their observation times differ.
+    /// outputs; [`Error::InvalidModel`] if their observation times differ;
+    /// [`Error::Incompatible`] if they hold different path statistics.
     pub fn merge(&mut self, other: &Ensemble) -> Result<()> {
         let outs = |e: &Ensemble| e.snapshots.first().map_or(0, |s| s.outputs.len());
         if self.snapshots.len() != other.snapshots.len() || outs(self) != outs(other) {
@@ -334,6 +348,13 @@ impl Ensemble {
                 hint: "merge only runs of the same configuration over disjoint path ranges",
             });
         }
+        if !self.path_stats.same_shape(&other.path_stats) {
+            return Err(Error::Incompatible {
+                what: "ensembles with different path statistics",
+                hint: "merge only runs of the same configuration over disjoint path ranges",
+            });
+        }
+        self.path_stats.merge(&other.path_stats);
         for (a, b) in self.snapshots.iter_mut().zip(&other.snapshots) {
             for (ma, mb) in a.outputs.iter_mut().zip(&b.outputs) {
                 ma.merge(mb);
