@@ -139,6 +139,7 @@ mod first_passage;
 mod moments;
 pub mod paths;
 mod rainflow;
+mod recorder;
 mod special;
 mod spectral;
 
@@ -154,4 +155,8 @@ pub use paths::{
     CrossingCounter, FirstPassageCounter, MaxAbsRecorder, PathAccumulator, RainflowDamage, TimeBins,
 };
 pub use rainflow::{Cycle, Rainflow, miner_damage, rainflow};
+pub use recorder::{
+    Bandwidth, ReliabilityRecorder, ReliabilityRequest, ReliabilityResult, ReliabilitySeries,
+    ReliabilityTable,
+};
 pub use spectral::{SpectralMoments, frequency_response, output_psd, spectral_moments};
