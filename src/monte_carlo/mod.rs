@@ -51,6 +51,7 @@ mod batch;
 mod config;
 mod engine;
 mod path_stats;
+mod quantile;
 mod rng;
 mod scheme;
 mod stats;
@@ -60,8 +61,9 @@ pub use path_stats::{
     CrossingStats, FirstPassageStats, MaximumStats, PathResults, PathStatistics, RAINFLOW_CAPACITY,
     RainflowStats,
 };
+pub use quantile::normal_quantile;
 pub use scheme::Scheme;
-pub use stats::{Ensemble, Moments, Snapshot, normal_quantile};
+pub use stats::{Ensemble, Moments, Snapshot};
 
 /// Paths per batch (structure-of-arrays width).
 pub const LANES: usize = 32;

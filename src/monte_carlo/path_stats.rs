@@ -31,13 +31,17 @@
 //! the set of paths — identical for any thread count, paths in flight or sharding
 //! ([`Ensemble::merge`](super::Ensemble::merge)).
 //!
+//! Memory: per batch `4 × bins` counters per crossing statistic and `256 × 32` turning points
+//! per rainflow statistic; per path 8 bytes for each first-passage, maximum and rainflow
+//! statistic (the sorted per-path values).
+//!
 //! A rainflow residue longer than [`RAINFLOW_CAPACITY`] turning points (never seen for
 //! Gaussian responses; the residue of a stationary series grows like `log` of its length)
 //! counts its oldest range as a half cycle and drops its first point, as ASTM E1049 does with
 //! the starting point.
 
 use super::LANES;
-use super::stats::normal_quantile;
+use super::quantile::normal_quantile;
 use crate::check;
 use crate::error::{Error, Result};
 use crate::system::OutputMap;

@@ -119,6 +119,13 @@
 //! `a, b, c, d`, if `|c − b| ≤ |b − a|` and `|c − b| ≤ |d − c|` then `(b, c)` is a closed cycle
 //! and is removed; the residue counts as half cycles. Miner: `D = Σ nᵢ sᵢᵏ / C`, `sᵢ = range/2`.
 //!
+//! ## Reliability table ([`ReliabilityRecorder`])
+//! An observer of the covariance propagation: per recorded time `σ_x`, `ν⁺(b)` and the
+//! cumulative `P_f` (Poisson and Vanmarcke, hazards integrated on the fly), at the end
+//! `E[max |x|]` and the damage over the run; `K(t)` is not stored. The Monte Carlo engine
+//! computes the matching sample statistics in its single pass
+//! ([`MonteCarlo::with_path_statistics`](crate::monte_carlo::MonteCarlo::with_path_statistics)).
+//!
 //! ## Sources
 //! S. O. Rice, *Mathematical analysis of random noise*, Bell Syst. Tech. J. 23–24 (1944–45);
 //! M. Di Paola, G. Petrucci, J. Appl. Mech. 57 (1990) 218 (pre-envelope covariance);
