@@ -119,6 +119,13 @@
 //! `a, b, c, d`, if `|c − b| ≤ |b − a|` and `|c − b| ≤ |d − c|` then `(b, c)` is a closed cycle
 //! and is removed; the residue counts as half cycles. Miner: `D = Σ nᵢ sᵢᵏ / C`, `sᵢ = range/2`.
 //!
+//! ## Reliability table ([`ReliabilityRecorder`])
+//! An observer of the covariance propagation: per recorded time `σ_x`, `ν⁺(b)` and the
+//! cumulative `P_f` (Poisson and Vanmarcke, hazards integrated on the fly), at the end
+//! `E[max |x|]` and the damage over the run; `K(t)` is not stored. The Monte Carlo engine
+//! computes the matching sample statistics in its single pass
+//! ([`MonteCarlo::with_path_statistics`](crate::monte_carlo::MonteCarlo::with_path_statistics)).
+//!
 //! ## Sources
 //! S. O. Rice, *Mathematical analysis of random noise*, Bell Syst. Tech. J. 23–24 (1944–45);
 //! M. Di Paola, G. Petrucci, J. Appl. Mech. 57 (1990) 218 (pre-envelope covariance);
@@ -139,6 +146,7 @@ mod first_passage;
 mod moments;
 pub mod paths;
 mod rainflow;
+mod recorder;
 mod special;
 mod spectral;
 
@@ -154,4 +162,8 @@ pub use paths::{
     CrossingCounter, FirstPassageCounter, MaxAbsRecorder, PathAccumulator, RainflowDamage, TimeBins,
 };
 pub use rainflow::{Cycle, Rainflow, miner_damage, rainflow};
+pub use recorder::{
+    Bandwidth, ReliabilityRecorder, ReliabilityRequest, ReliabilityResult, ReliabilitySeries,
+    ReliabilityTable,
+};
 pub use spectral::{SpectralMoments, frequency_response, output_psd, spectral_moments};
