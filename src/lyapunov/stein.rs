@@ -213,6 +213,50 @@ fn body<const N: usize>(
     doubling::<N>(x, t, w1, w2, n)
 }
 
+/// Runs the kernel for the CPU at hand.
+///
+/// This is the one kernel that does not go through [`simd::dispatch`], deliberately: behind
+/// the dispatch closure its slices are captured by reference and lose the no-alias guarantee
+/// of function arguments, and the step costs about twice the instructions (callgrind on the
+/// paper's Crank–Nicolson run: 9.4k against 4.9k instructions per step for this kernel). An
+/// explicitly feature-enabled twin with the slices as arguments keeps them.
+#[allow(clippy::too_many_arguments)]
+fn body_dispatch(
+    a: &[f64],
+    c: f64,
+    r: &[f64],
+    x: &mut [f64],
+    t: &mut [f64],
+    w1: &mut [f64],
+    w2: &mut [f64],
+    n: usize,
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if simd::has_avx2_fma() {
+        // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+        return unsafe { body_avx2_fma(a, c, r, x, t, w1, w2, n) };
+    }
+    by_size!(n, N => body::<N>(a, c, r, x, t, w1, w2, n))
+}
+
+/// [`body_dispatch`]'s feature-enabled twin (same source, so the same bits: see the
+/// floating-point policy of `linalg::small`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn body_avx2_fma(
+    a: &[f64],
+    c: f64,
+    r: &[f64],
+    x: &mut [f64],
+    t: &mut [f64],
+    w1: &mut [f64],
+    w2: &mut [f64],
+    n: usize,
+) -> bool {
+    by_size!(n, N => body::<N>(a, c, r, x, t, w1, w2, n))
+}
+
 impl Stein {
     /// Workspace for `n×n` matrices.
     pub(crate) fn new(n: usize) -> Self {
@@ -246,11 +290,15 @@ impl Stein {
             self.a[j * n..(j + 1) * n].copy_from_slice(&a.col_as_slice(j)[..n]);
             self.r[j * n..(j + 1) * n].copy_from_slice(&r.col_as_slice(j)[..n]);
         }
-        let (a, r) = (&self.a[..], &self.r[..]);
-        let (xs, t, w1, w2) = (&mut self.x, &mut self.t, &mut self.w1, &mut self.w2);
-        let ok = simd::dispatch(
-            #[inline(always)]
-            || by_size!(n, N => body::<N>(a, c, r, xs, t, w1, w2, n)),
+        let ok = body_dispatch(
+            &self.a,
+            c,
+            &self.r,
+            &mut self.x,
+            &mut self.t,
+            &mut self.w1,
+            &mut self.w2,
+            n,
         );
         if ok {
             for j in 0..n {
