@@ -173,11 +173,6 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for Magnus4 {
     fn step(&mut self, system: &S, t: f64, h: f64, k: MatMut<'_, f64>) -> Result<()> {
         check_system(system, self.n, self.first.noise_dim())?;
         check_step_args(self.n, t, h, k.as_ref(), &mut self.current)?;
-        guard::check_input(
-            "covariance K on entry to the step",
-            k.as_ref(),
-            &self.current,
-        )?;
         if system.is_time_invariant() != self.time_invariant {
             self.time_invariant = system.is_time_invariant();
             self.cached_h = None;

@@ -82,7 +82,8 @@ impl<S: LinearSystem + ?Sized, C: CovarianceSolver<S> + ?Sized> CovarianceSolver
     }
 }
 
-/// Shared argument checks of every stepper; loads `k` (symmetrized) into the workspace `k0`.
+/// Shared argument checks of every stepper: `t`, `h`, the shape of `k`; loads `k` (symmetrized)
+/// into the workspace `k0` and checks that it is a covariance ([`guard::check_input`]).
 pub(crate) fn check_step_args(
     n: usize,
     t: f64,
@@ -101,7 +102,7 @@ pub(crate) fn check_step_args(
             value,
         });
     }
-    Ok(())
+    guard::check_input("covariance K on entry to the step", k, k0)
 }
 
 /// Maps the algebraic solver's singularity of a θ-method step's equation

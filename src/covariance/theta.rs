@@ -156,11 +156,6 @@ impl ThetaMethod {
     ) -> Result<()> {
         check_system(system, self.n, self.start.noise_dim())?;
         check_step_args(self.n, t, h, k.as_ref(), &mut self.current)?;
-        guard::check_input(
-            "covariance K on entry to the step",
-            k.as_ref(),
-            &self.current,
-        )?;
         let theta = self.theta;
         // Caches are keyed on the system actually passed: a time-invariant cache is checked
         // against a fresh read of A, B, W; a time-varying start is reused only for the same
