@@ -1,8 +1,8 @@
 //! The exact exponential (Van Loan) covariance step.
 
-use super::{CovarianceSolver, Stepper, check_step_args, check_system, guard, kernels};
+use super::{CovarianceSolver, Stepper, check_step_args, check_system, finish_transition};
 use crate::discretize::Discretization;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::{LinearSystem, SystemMatrices};
 use faer::{Mat, MatMut};
 
@@ -75,25 +75,16 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for Exponential {
                 .compute(self.mid.a.as_ref(), self.mid.q.as_ref(), h)?;
             self.cached_h = if self.time_invariant { Some(h) } else { None };
         }
-        kernels::congruence_plus(
-            &mut self.next,
-            &mut self.tmp,
-            self.disc.phi(),
-            &mut self.phi,
-            &self.current,
-            self.disc.qd(),
-        );
         // Positive by construction up to round-off; checked like every stepper's result.
-        guard::check_output("exponential", t, h, &self.next)?;
-        if let Some((row, col, value)) = kernels::store_checked(k, &self.next) {
-            return Err(Error::NonFinite {
-                what: "covariance K after an exponential step",
-                row,
-                col,
-                value,
-            });
-        }
-        Ok(())
+        finish_transition(
+            "exponential",
+            t,
+            h,
+            &self.disc,
+            &self.current,
+            (&mut self.next, &mut self.tmp, &mut self.phi),
+            k,
+        )
     }
 }
 

@@ -34,9 +34,9 @@
 //! step never clamps: the guard of every stepper checks the result and reports
 //! [`Error::LostPositivity`] instead.
 
-use super::{CovarianceSolver, Stepper, check_step_args, check_system, guard, kernels};
+use super::{CovarianceSolver, Stepper, check_step_args, check_system, finish_transition};
 use crate::discretize::Discretization;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::linalg::small::product;
 use crate::{LinearSystem, SystemMatrices};
 use faer::{Mat, MatMut};
@@ -199,25 +199,16 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for Magnus4 {
             self.disc
                 .compute(self.omega.as_ref(), self.omega_q.as_ref(), 1.0)?;
         }
-        kernels::congruence_plus(
-            &mut self.next,
-            &mut self.tmp,
-            self.disc.phi(),
-            &mut self.phi,
-            &self.current,
-            self.disc.qd(),
-        );
         // Q_d can be indefinite for time-varying systems (module notes): detected, not clamped.
-        guard::check_output("magnus-4", t, h, &self.next)?;
-        if let Some((row, col, value)) = kernels::store_checked(k, &self.next) {
-            return Err(Error::NonFinite {
-                what: "covariance K after a Magnus-4 step",
-                row,
-                col,
-                value,
-            });
-        }
-        Ok(())
+        finish_transition(
+            "magnus-4",
+            t,
+            h,
+            &self.disc,
+            &self.current,
+            (&mut self.next, &mut self.tmp, &mut self.phi),
+            k,
+        )
     }
 }
 

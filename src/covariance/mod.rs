@@ -105,6 +105,36 @@ pub(crate) fn check_step_args(
     guard::check_input("covariance K on entry to the step", k, k0)
 }
 
+/// Shared end of a transition step `K₁ = Φ K₀ Φᵀ + Q_d` (exponential, Magnus-4): forms `K₁`
+/// from the loaded `K₀` (`current`), checks that it is a covariance (an error naming `scheme`,
+/// `t`, `h`) and finite, and only then stores it into the caller's `k`.
+pub(crate) fn finish_transition(
+    scheme: &'static str,
+    t: f64,
+    h: f64,
+    disc: &crate::discretize::Discretization,
+    current: &faer::Mat<f64>,
+    work: (
+        &mut faer::Mat<f64>,
+        &mut faer::Mat<f64>,
+        &mut faer::Mat<f64>,
+    ),
+    k: MatMut<'_, f64>,
+) -> Result<()> {
+    let (next, tmp, phi) = work;
+    kernels::congruence_plus(next, tmp, disc.phi(), phi, current, disc.qd());
+    guard::check_output(scheme, t, h, next)?;
+    if let Some((row, col, value)) = kernels::store_checked(k, next) {
+        return Err(crate::Error::NonFinite {
+            what: "covariance K after a transition step",
+            row,
+            col,
+            value,
+        });
+    }
+    Ok(())
+}
+
 /// Maps the algebraic solver's singularity of a θ-method step's equation
 /// `N K + K Nᵀ = R`, `N = I/2 − θ h A`, to [`Error::SingularStep`](crate::Error::SingularStep)
 /// naming the step, `h`, `θ` and the eigenvalue sum of `A` that makes it singular
