@@ -32,7 +32,7 @@
 //! time-varying system the commutator term `O(h² ‖A‖ ‖Q‖)` can make `Ω₁₂`, hence `Q_d`,
 //! indefinite when `Q(t)` is rank deficient; then `K₁` may leave the cone by that much. The
 //! step never clamps: the guard of every stepper checks the result and reports
-//! [`Error::LostPositivity`] instead.
+//! [`Error::LostPositivity`](crate::Error::LostPositivity) instead.
 
 use super::{CovarianceSolver, Stepper, check_step_args, check_system, finish_transition};
 use crate::discretize::Discretization;
@@ -60,7 +60,7 @@ const COMMUTATOR: f64 = 0.144_337_567_297_406_44;
 /// **Positivity.** `K₁ ⪰ 0` whenever `K₀ ⪰ 0` and `Ω₁₂ ⪰ 0` (always for time-invariant
 /// systems). For time-varying systems the commutator can make `Ω₁₂` indefinite where `Q(t)` is
 /// rank deficient and varies fast over the step; the result is then checked and the step
-/// returns [`Error::LostPositivity`] — it never clamps. See docs/theory.md §14.
+/// returns [`Error::LostPositivity`](crate::Error::LostPositivity) — it never clamps. See docs/theory.md §14.
 ///
 /// Fourth order for smooth time-varying systems, exact for time-invariant ones (`Φ`, `Q_d`
 /// are then computed once per step size and reused while the system passed is unchanged).
