@@ -10,61 +10,20 @@
 //! Compare with `paper_run/*` (fixed steps) and `benches/reference/scipy_dop853.py`.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use faer::{Mat, MatMut};
-use randvib::LinearSystem;
+use faer::Mat;
 use randvib::covariance::{AdaptiveMagnus, AdaptiveOptions, Schedule};
 use randvib::excitation::{IrregularityLevel, MovingInput};
 use randvib::vehicles::paper_case;
 use std::hint::black_box;
 use std::time::Duration;
 
-/// `A(t) = A₀ + 0.5 sin(t) E` (A₀ skew part minus the identity, so stable), `B` one column.
-struct Ltv {
-    a0: Mat<f64>,
-    e: Mat<f64>,
-    b: Mat<f64>,
-}
+#[path = "../tests/common/mod.rs"]
+mod common;
 
-impl Ltv {
-    fn new(n: usize) -> Self {
-        let mut state = 0x2545_F491_4F6C_DD1Du64 ^ n as u64;
-        let mut rnd = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        let s = Mat::from_fn(n, n, |_, _| rnd());
-        let a0 = Mat::from_fn(n, n, |i, j| {
-            s[(i, j)] - s[(j, i)] - if i == j { 1.0 } else { 0.0 }
-        });
-        let e = Mat::from_fn(n, n, |_, _| rnd() / n as f64);
-        let b = Mat::from_fn(n, 1, |_, _| rnd());
-        Self { a0, e, b }
-    }
-}
-
-impl LinearSystem for Ltv {
-    fn state_dim(&self) -> usize {
-        self.a0.nrows()
-    }
-    fn noise_dim(&self) -> usize {
-        1
-    }
-    fn drift_into(&self, t: f64, mut a: MatMut<'_, f64>) {
-        let s = 0.5 * t.sin();
-        for j in 0..self.a0.ncols() {
-            for i in 0..self.a0.nrows() {
-                a[(i, j)] = self.a0[(i, j)] + s * self.e[(i, j)];
-            }
-        }
-    }
-    fn diffusion_into(&self, _t: f64, mut b: MatMut<'_, f64>) {
-        b.copy_from(&self.b);
-    }
-    fn noise_intensity_into(&self, mut w: MatMut<'_, f64>) {
-        w[(0, 0)] = 1.0;
-    }
+/// `A(t) = A₀ + 0.5 sin(t) E` (A₀ skew part minus the identity, so stable), `B` one column
+/// (`common::Wobbling`, seeded per size).
+fn ltv(n: usize) -> common::Wobbling {
+    common::Wobbling::new(n, common::WOBBLING_SEED ^ n as u64, 0.5, false)
 }
 
 fn half_seconds(t_end: f64) -> Vec<f64> {
@@ -107,7 +66,7 @@ fn bench_adaptive(c: &mut Criterion) {
     }
     let ltv_options = AdaptiveOptions::new(1e-6, 1e-12);
     for n in [6usize, 50] {
-        let system = Ltv::new(n);
+        let system = ltv(n);
         group.bench_with_input(BenchmarkId::new("ltv", n), &n, |b, &n| {
             b.iter(|| {
                 let mut k = Mat::<f64>::zeros(n, n);

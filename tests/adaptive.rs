@@ -1,6 +1,8 @@
 //! The fourth-order Magnus stepper and the adaptive driver: order, exactness, positivity,
 //! error control and bad input.
 
+mod common;
+
 use faer::{Mat, MatMut, mat};
 use randvib::covariance::{CovarianceSolver, Exponential, Magnus4, Stepper};
 use randvib::{Error, FnSystem, LinearSystem, StateSpace};
@@ -713,19 +715,7 @@ fn check_scale(m: &Mat<f64>) -> f64 {
 #[test]
 fn ltv_bench_problem_meets_its_tolerance() {
     for n in [6usize, 50] {
-        let mut state = 0x2545_F491_4F6C_DD1Du64 ^ n as u64;
-        let mut rnd = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        let s = Mat::from_fn(n, n, |_, _| rnd());
-        let a0 = Mat::from_fn(n, n, |i, j| {
-            s[(i, j)] - s[(j, i)] - if i == j { 1.0 } else { 0.0 }
-        });
-        let e = Mat::from_fn(n, n, |_, _| rnd() / n as f64);
-        let b0 = Mat::from_fn(n, 1, |_, _| rnd());
+        let (a0, e, b0) = common::wobbling_matrices(n, common::WOBBLING_SEED ^ n as u64);
         let sys = FnSystem::new(
             n,
             1,

@@ -238,3 +238,80 @@ pub fn max_abs(a: &Mat<f64>) -> f64 {
     }
     d
 }
+
+/// The seeded stable drift of the time-varying bench and test systems: `A₀` (skew part of a
+/// random matrix minus the identity), a perturbation `E` (entries of size 1/n) and one noise
+/// column `B`, from the xorshift stream started at `seed`. `A(t) = A₀ + a(t) E` stays stable
+/// for small `a`.
+pub fn wobbling_matrices(n: usize, seed: u64) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
+    let mut state = seed;
+    let mut rnd = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let s = Mat::from_fn(n, n, |_, _| rnd());
+    let a0 = Mat::from_fn(n, n, |i, j| {
+        s[(i, j)] - s[(j, i)] - if i == j { 1.0 } else { 0.0 }
+    });
+    let e = Mat::from_fn(n, n, |_, _| rnd() / n as f64);
+    let b = Mat::from_fn(n, 1, |_, _| rnd());
+    (a0, e, b)
+}
+
+/// Seed of [`wobbling_matrices`] used by the benches.
+pub const WOBBLING_SEED: u64 = 0x2545_F491_4F6C_DD1D;
+
+/// `A(t) = A₀ + α sin(t) E` from [`wobbling_matrices`], one noise input of intensity 1 and,
+/// optionally, the forcing `f(t) = cos(t)·1`: the time-varying system of the stepper and
+/// adaptive benches.
+pub struct Wobbling {
+    a0: Mat<f64>,
+    e: Mat<f64>,
+    b: Mat<f64>,
+    amplitude: f64,
+    forcing: bool,
+}
+
+impl Wobbling {
+    pub fn new(n: usize, seed: u64, amplitude: f64, forcing: bool) -> Self {
+        let (a0, e, b) = wobbling_matrices(n, seed);
+        Self {
+            a0,
+            e,
+            b,
+            amplitude,
+            forcing,
+        }
+    }
+}
+
+impl LinearSystem for Wobbling {
+    fn state_dim(&self) -> usize {
+        self.a0.nrows()
+    }
+    fn noise_dim(&self) -> usize {
+        1
+    }
+    fn drift_into(&self, t: f64, mut a: MatMut<'_, f64>) {
+        let s = self.amplitude * t.sin();
+        for j in 0..self.a0.ncols() {
+            for i in 0..self.a0.nrows() {
+                a[(i, j)] = self.a0[(i, j)] + s * self.e[(i, j)];
+            }
+        }
+    }
+    fn diffusion_into(&self, _t: f64, mut b: MatMut<'_, f64>) {
+        b.copy_from(&self.b);
+    }
+    fn noise_intensity_into(&self, mut w: MatMut<'_, f64>) {
+        w[(0, 0)] = 1.0;
+    }
+    fn has_forcing(&self) -> bool {
+        self.forcing
+    }
+    fn forcing_into(&self, t: f64, mut f: faer::ColMut<'_, f64>) {
+        f.fill(if self.forcing { t.cos() } else { 0.0 });
+    }
+}
