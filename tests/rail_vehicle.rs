@@ -15,73 +15,7 @@ use randvib::monte_carlo::ProfileMonteCarlo;
 use randvib::vehicles::{HalfCar, MultiAxleModel, RailVehicle, RailVehicleParameters};
 use randvib::{LinearSystem, OutputMap};
 
-#[derive(Clone, Copy)]
-struct C(f64, f64);
-impl C {
-    fn add(self, o: C) -> C {
-        C(self.0 + o.0, self.1 + o.1)
-    }
-    fn sub(self, o: C) -> C {
-        C(self.0 - o.0, self.1 - o.1)
-    }
-    fn mul(self, o: C) -> C {
-        C(self.0 * o.0 - self.1 * o.1, self.0 * o.1 + self.1 * o.0)
-    }
-    fn div(self, o: C) -> C {
-        let d = o.0 * o.0 + o.1 * o.1;
-        C(
-            (self.0 * o.0 + self.1 * o.1) / d,
-            (self.1 * o.0 - self.0 * o.1) / d,
-        )
-    }
-    fn norm2(self) -> f64 {
-        self.0 * self.0 + self.1 * self.1
-    }
-}
-
-/// Solves `(iω I − A) X = E ρ` (complex Gaussian elimination with partial pivoting).
-fn solve(a: &Mat<f64>, rhs: &[C], omega: f64) -> Vec<C> {
-    let n = a.nrows();
-    let mut m: Vec<C> = (0..n * n)
-        .map(|k| {
-            let (i, j) = (k / n, k % n);
-            C(-a[(i, j)], if i == j { omega } else { 0.0 })
-        })
-        .collect();
-    let mut b = rhs.to_vec();
-    for col in 0..n {
-        let piv = (col..n)
-            .max_by(|&x, &y| m[x * n + col].norm2().total_cmp(&m[y * n + col].norm2()))
-            .unwrap();
-        if piv != col {
-            for j in 0..n {
-                m.swap(col * n + j, piv * n + j);
-            }
-            b.swap(col, piv);
-        }
-        let d = m[col * n + col];
-        for i in col + 1..n {
-            let f = m[i * n + col].div(d);
-            if f.norm2() == 0.0 {
-                continue;
-            }
-            for j in col..n {
-                let v = m[col * n + j];
-                m[i * n + j] = m[i * n + j].sub(f.mul(v));
-            }
-            b[i] = b[i].sub(f.mul(b[col]));
-        }
-    }
-    let mut x = vec![C(0.0, 0.0); n];
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for j in i + 1..n {
-            s = s.sub(m[i * n + j].mul(x[j]));
-        }
-        x[i] = s.div(m[i * n + i]);
-    }
-    x
-}
+mod common;
 
 /// `σ²` of every catalogue output at constant speed `v`, from the frequency domain with the
 /// exact delays: `2 ∫_0^∞ |c_x (iωI − A)⁻¹ E ρ + c_r ρ|² S(ω/v)/v dω`,
@@ -94,36 +28,8 @@ fn frequency_domain(
     track: &OreB176,
     v: f64,
 ) -> Vec<f64> {
-    let (nx, p) = (a.nrows(), offsets.len());
-    let (lo, hi, n) = (1e-4f64.ln(), 1e6f64.ln(), 150_000);
-    let dl = (hi - lo) / n as f64;
-    let mut out = vec![0.0; rows.len()];
-    for k in 0..=n {
-        let w = (lo + k as f64 * dl).exp();
-        let weight = if k == 0 || k == n { 0.5 } else { 1.0 } * dl * w;
-        let mut rho = vec![C(0.0, 0.0); 2 * p];
-        for j in 0..p {
-            let ph = -w * offsets[j] / v;
-            rho[j] = C(ph.cos(), ph.sin());
-            rho[p + j] = C(0.0, w).mul(rho[j]);
-        }
-        let erho: Vec<C> = (0..nx)
-            .map(|i| (0..2 * p).fold(C(0.0, 0.0), |acc, j| acc.add(C(e[(i, j)], 0.0).mul(rho[j]))))
-            .collect();
-        let x = solve(a, &erho, w);
-        let s = track.density_in(w / v, Convention::TWO_SIDED_ANGULAR) / v;
-        for (o, (_, row)) in rows.iter().enumerate() {
-            let mut y = C(0.0, 0.0);
-            for i in 0..nx {
-                y = y.add(C(row[i], 0.0).mul(x[i]));
-            }
-            for j in 0..2 * p {
-                y = y.add(C(row[nx + j], 0.0).mul(rho[j]));
-            }
-            out[o] += 2.0 * weight * y.norm2() * s;
-        }
-    }
-    out
+    let density = |w: f64| track.density_in(w, Convention::TWO_SIDED_ANGULAR);
+    common::freq::output_variances(a, e, rows, offsets, &[vec![1.0]], &[&density], v, 150_000)
 }
 
 fn stationary_std<P: SpeedProfile>(model: &MultiAxleModel<P>) -> Vec<f64> {

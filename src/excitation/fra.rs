@@ -93,7 +93,7 @@
 //! [`Sidedness`] value, as for [`OreB176`](super::OreB176).
 
 use super::rational::RationalSpectrum;
-use super::shaping::{ShapingFilter, ToShapingFilter};
+use super::shaping::{ProfileQuantity, ShapingFilter, ToShapingFilter};
 use super::spectrum::{Convention, FrequencyUnit, Sidedness, Spectrum};
 use crate::check;
 use crate::error::{Error, Result};
@@ -113,6 +113,18 @@ pub enum FraComponent {
     CrossLevel,
     /// Gauge, `S_g = S_c`.
     Gauge,
+}
+
+impl FraComponent {
+    /// The physical quantity: FRA cross-level is the rail height difference (m).
+    pub fn quantity(self) -> ProfileQuantity {
+        match self {
+            FraComponent::VerticalProfile => ProfileQuantity::VerticalLevel,
+            FraComponent::Alignment => ProfileQuantity::LateralAlignment,
+            FraComponent::CrossLevel => ProfileQuantity::CrossLevelHeight,
+            FraComponent::Gauge => ProfileQuantity::Gauge,
+        }
+    }
 }
 
 /// A US FRA track class spectrum (see the [module docs](self)).
@@ -265,6 +277,10 @@ impl Spectrum for FraTrack {
 impl ToShapingFilter for FraTrack {
     fn to_shaping_filter(&self) -> Result<ShapingFilter> {
         Ok(self.shaping_filter())
+    }
+
+    fn quantity(&self) -> ProfileQuantity {
+        self.component.quantity()
     }
 }
 
@@ -481,5 +497,9 @@ impl Spectrum for FraGeometry {
 impl ToShapingFilter for FraGeometry {
     fn to_shaping_filter(&self) -> Result<ShapingFilter> {
         Ok(self.shaping_filter())
+    }
+
+    fn quantity(&self) -> ProfileQuantity {
+        self.component.quantity()
     }
 }

@@ -32,6 +32,10 @@
 //! * [`MultiPointInput`]: one profile read at several contact points (the axles of a
 //!   vehicle), the wheelbase delays `e^{−sL}` as cascades of balanced Padé sections
 //!   ([`PadeDelay`]) in space, moved into time exactly for any speed history.
+//! * [`MultiProfileInput`]: several independent profiles at the same contact points mixed
+//!   into several channels per point — the left and right rails from vertical level and
+//!   cross-level ([`MultiProfileInput::two_rails`]), or two road tracks — so that roll is
+//!   excited; [`ContactInput`] is what a multi-axle vehicle needs of either input.
 //!
 //! ```
 //! use randvib::excitation::{IrregularityLevel, OreB176, Spectrum};
@@ -41,11 +45,13 @@
 //! assert!((sigma - 7.745393895949e-3).abs() < 1e-14);
 //! ```
 
+mod contact;
 mod delay;
 pub mod fra;
 mod kanai_tajimi;
 mod moving;
 mod multi_point;
+mod multi_profile;
 mod ore_b176;
 pub mod ore_b176_rails;
 mod rational;
@@ -55,6 +61,7 @@ mod small;
 pub mod spectrum;
 mod speed;
 
+pub use contact::ContactInput;
 pub use delay::{MAX_PADE_ORDER, MAX_PADE_SECTIONS, PadeDelay};
 pub use fra::{FraComponent, FraGeometry, FraTrack};
 pub use kanai_tajimi::KanaiTajimi;
@@ -62,10 +69,11 @@ pub use kanai_tajimi::KanaiTajimi;
 pub use moving::{MovingInput, ProfileInput, TrackInput};
 pub(crate) use multi_point::check_offsets as check_contact_offsets;
 pub use multi_point::{DelayAccuracy, DelayOptions, MultiPointInput};
+pub use multi_profile::{CrossLevelForm, MultiProfileInput};
 pub use ore_b176::{IrregularityLevel, OreB176, TrackComponent};
 pub use ore_b176_rails::{OreB176Rails, RailDifference};
 pub use rational::{Factor, RationalSpectrum};
 pub use road::{Iso8608, Iso8608Parameters, RoadClass};
-pub use shaping::{ShapingFilter, ToShapingFilter};
+pub use shaping::{ProfileQuantity, ShapingFilter, ToShapingFilter};
 pub use spectrum::{Convention, FrequencyUnit, Sidedness, SpectralLevel, Spectrum};
 pub use speed::{ConstantSpeed, FnSpeed, PiecewiseLinearSpeed, SinusoidalSpeed, SpeedProfile};

@@ -30,7 +30,7 @@
 //! white noise of density `S₀ = A Ω_c²` (`W = 2π S₀` two-sided, `π S₀` one-sided).
 
 use super::rational::RationalSpectrum;
-use super::shaping::{ShapingFilter, ToShapingFilter};
+use super::shaping::{ProfileQuantity, ShapingFilter, ToShapingFilter};
 use super::spectrum::{Convention, FrequencyUnit, Sidedness, SpectralLevel, Spectrum};
 use crate::check;
 use crate::error::Result;
@@ -63,6 +63,8 @@ pub struct OreB176 {
     omega_r: f64,
     omega_c: f64,
     sidedness: Sidedness,
+    /// The standard component, `None` for user coefficients or corners.
+    component: Option<TrackComponent>,
 }
 
 impl OreB176 {
@@ -96,6 +98,7 @@ impl OreB176 {
             omega_r: Self::OMEGA_R,
             omega_c: Self::OMEGA_C,
             sidedness,
+            component: Some(component),
         }
     }
 
@@ -138,6 +141,7 @@ impl OreB176 {
             omega_r,
             omega_c,
             sidedness,
+            component: None,
         })
     }
 
@@ -223,5 +227,13 @@ impl Spectrum for OreB176 {
 impl ToShapingFilter for OreB176 {
     fn to_shaping_filter(&self) -> Result<ShapingFilter> {
         Ok(self.shaping_filter())
+    }
+
+    fn quantity(&self) -> ProfileQuantity {
+        match self.component {
+            Some(TrackComponent::VerticalLevel) => ProfileQuantity::VerticalLevel,
+            Some(TrackComponent::LateralAlignment) => ProfileQuantity::LateralAlignment,
+            None => ProfileQuantity::Unspecified,
+        }
     }
 }

@@ -35,7 +35,7 @@
 
 use super::ore_b176::{IrregularityLevel, OreB176};
 use super::rational::RationalSpectrum;
-use super::shaping::{ShapingFilter, ToShapingFilter};
+use super::shaping::{ProfileQuantity, ShapingFilter, ToShapingFilter};
 use super::spectrum::{Convention, FrequencyUnit, Sidedness, Spectrum};
 use crate::check;
 use crate::error::Result;
@@ -58,6 +58,8 @@ pub struct OreB176Rails {
     omega_c: f64,
     omega_s: f64,
     sidedness: Sidedness,
+    /// The standard component, `None` for user parameters.
+    component: Option<RailDifference>,
 }
 
 impl OreB176Rails {
@@ -86,6 +88,7 @@ impl OreB176Rails {
             omega_c: OreB176::OMEGA_C,
             omega_s: Self::OMEGA_S,
             sidedness,
+            component: Some(component),
         }
     }
 
@@ -123,6 +126,7 @@ impl OreB176Rails {
             omega_c,
             omega_s,
             sidedness,
+            component: None,
         })
     }
 
@@ -183,5 +187,13 @@ impl Spectrum for OreB176Rails {
 impl ToShapingFilter for OreB176Rails {
     fn to_shaping_filter(&self) -> Result<ShapingFilter> {
         Ok(self.shaping_filter())
+    }
+
+    fn quantity(&self) -> ProfileQuantity {
+        match self.component {
+            Some(RailDifference::CrossLevel) => ProfileQuantity::CrossLevelAngle,
+            Some(RailDifference::Gauge) => ProfileQuantity::Gauge,
+            None => ProfileQuantity::Unspecified,
+        }
     }
 }

@@ -63,7 +63,7 @@
 //! (A. Oustaloup et al., IEEE Trans. Circuits Syst. I 47 (2000) 25–39, same spacing rule).
 
 use super::rational::RationalSpectrum;
-use super::shaping::{ShapingFilter, ToShapingFilter};
+use super::shaping::{ProfileQuantity, ShapingFilter, ToShapingFilter};
 use super::small::{Cx, horner};
 use super::spectrum::{Convention, Spectrum};
 use crate::check;
@@ -508,5 +508,9 @@ impl Spectrum for Iso8608 {
 impl ToShapingFilter for Iso8608 {
     fn to_shaping_filter(&self) -> Result<ShapingFilter> {
         Ok(self.rational.shaping_filter())
+    }
+
+    fn quantity(&self) -> ProfileQuantity {
+        ProfileQuantity::VerticalLevel
     }
 }

@@ -223,6 +223,27 @@ impl OutputMap for ShapingFilter {
     }
 }
 
+/// What physical quantity a profile is, so that inputs combining several profiles (two rails,
+/// [`MultiProfileInput::two_rails`](super::MultiProfileInput::two_rails)) can refuse one of
+/// the wrong kind or unit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ProfileQuantity {
+    /// Not declared (a user filter or a spectrum with user parameters): the caller's
+    /// declaration is taken as it is.
+    Unspecified,
+    /// Vertical level of a rail, or the elevation of a road track (m).
+    VerticalLevel,
+    /// Lateral alignment of a rail (m).
+    LateralAlignment,
+    /// Cross-level as an angle: the rail height difference over the distance `2b` of the
+    /// contact points (rad).
+    CrossLevelAngle,
+    /// Cross-level as the rail height difference (m).
+    CrossLevelHeight,
+    /// Gauge deviation (m, lateral).
+    Gauge,
+}
+
 /// Anything that yields a spatial shaping filter: a spectrum with an exact finite-state
 /// realization, or a filter itself.
 pub trait ToShapingFilter {
@@ -231,6 +252,11 @@ pub trait ToShapingFilter {
     /// # Errors
     /// Implementation-specific (none for the crate's own spectra).
     fn to_shaping_filter(&self) -> Result<ShapingFilter>;
+
+    /// What the profile is ([`ProfileQuantity::Unspecified`] unless the spectrum knows).
+    fn quantity(&self) -> ProfileQuantity {
+        ProfileQuantity::Unspecified
+    }
 }
 
 impl ToShapingFilter for ShapingFilter {

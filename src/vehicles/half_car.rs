@@ -143,22 +143,26 @@ impl HalfCar {
                 name: "body".into(),
                 mass: p.body_mass,
                 inertia: Some(p.body_inertia),
+                roll_inertia: None,
             },
             Body {
                 name: "front wheel".into(),
                 mass: p.front_unsprung,
                 inertia: None,
+                roll_inertia: None,
             },
             Body {
                 name: "rear wheel".into(),
                 mass: p.rear_unsprung,
                 inertia: None,
+                roll_inertia: None,
             },
         ];
         let pt = |name: &str, body: usize, xi: f64| Point {
             name: name.into(),
             body,
             xi,
+            eta: 0.0,
         };
         let points = vec![
             pt("body@front", 0, a),

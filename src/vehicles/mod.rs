@@ -7,10 +7,13 @@
 //! - [`HalfCar`]: body bounce and pitch on two axles, one road track.
 //! - [`RailVehicle`]: a four-axle railway vehicle (car body and two bogies in bounce and
 //!   pitch, four wheelsets on the track).
+//! - [`TwoRailVehicle`]: that vehicle on two rails, with roll of the body, the bogies and
+//!   the wheelsets, excited by the cross-level of the track
+//!   ([`MultiProfileInput::two_rails`](crate::excitation::MultiProfileInput::two_rails)).
 //! - [`MultiAxleModel`]: such a vehicle on one profile read at every axle
 //!   ([`MultiPointInput`](crate::excitation::MultiPointInput), Padé wheelbase delays), with
 //!   named outputs.
-//! - [`RigidModel`]: rigid bodies in bounce and pitch, their springs and dampers assembled by
+//! - [`RigidModel`]: rigid bodies in bounce, pitch and roll, their springs and dampers assembled by
 //!   the mechanical builder between points and moved to body coordinates.
 //! - [`QuarterCar`]: body on wheel on road (optional tyre damping), with body acceleration,
 //!   suspension travel and dynamic tyre load as named outputs, for an ISO 8608 road.
@@ -22,6 +25,7 @@ pub mod quarter_car;
 mod rail_vehicle;
 mod rigid;
 mod two_mass;
+mod two_rail_vehicle;
 
 use crate::excitation::ProfileInput;
 use crate::system::{Series, Structure};
@@ -38,3 +42,4 @@ pub use quarter_car::{QuarterCar, QuarterCarParameters};
 pub use rail_vehicle::{RailVehicle, RailVehicleParameters};
 pub use rigid::RigidModel;
 pub use two_mass::{TwoMassParameters, TwoMassVehicle};
+pub use two_rail_vehicle::{TwoRailParameters, TwoRailVehicle};

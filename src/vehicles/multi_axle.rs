@@ -11,7 +11,7 @@
 
 use super::rigid::RigidModel;
 use crate::error::{Error, Result, name_list};
-use crate::excitation::{MultiPointInput, SpeedProfile};
+use crate::excitation::{ContactInput, MultiPointInput, SpeedProfile};
 use crate::system::{LinearSystem, OutputMap, Series};
 use faer::{ColMut, Mat, MatMut, MatRef};
 
@@ -28,10 +28,11 @@ use faer::{ColMut, Mat, MatMut, MatRef};
 ///
 /// A vehicle of several axles on one profile at speed profile `P`: the
 /// [`LinearSystem`] `y = [x; z]` of [`Series`]`<`[`MultiPointInput`]`<P>, RigidModel>` with
-/// the vehicle's named outputs.
+/// the vehicle's named outputs. With `I = `[`MultiProfileInput`](crate::excitation::MultiProfileInput)`<P>`
+/// the axles read several profiles (two rails), through the same [`ContactInput`] rows.
 #[derive(Clone, Debug)]
-pub struct MultiAxleModel<P> {
-    series: Series<MultiPointInput<P>, RigidModel>,
+pub struct MultiAxleModel<P, I = MultiPointInput<P>> {
+    series: Series<I, RigidModel>,
     catalogue: Vec<(String, Vec<f64>)>,
     labels: Vec<String>,
     /// `c_x` rows (outputs × nx).
@@ -40,13 +41,14 @@ pub struct MultiAxleModel<P> {
     cu: Mat<f64>,
     /// `c_u̇ ℍ𝔽` (outputs × nz).
     cv: Mat<f64>,
+    speed: std::marker::PhantomData<P>,
 }
 
-impl<P: SpeedProfile> MultiAxleModel<P> {
+impl<P: SpeedProfile, I: ContactInput<Speed = P>> MultiAxleModel<P, I> {
     /// Connects `input` to `structure`; `catalogue` lists every named output as a row over
     /// `[x; u; u̇]`; all are selected.
     pub(crate) fn new(
-        input: MultiPointInput<P>,
+        input: I,
         structure: RigidModel,
         catalogue: Vec<(String, Vec<f64>)>,
     ) -> Result<Self> {
@@ -59,6 +61,7 @@ impl<P: SpeedProfile> MultiAxleModel<P> {
             cx: Mat::zeros(0, 0),
             cu: Mat::zeros(0, 0),
             cv: Mat::zeros(0, 0),
+            speed: std::marker::PhantomData,
         };
         let refs: Vec<&str> = labels.iter().map(String::as_str).collect();
         m.select(&refs)?;
@@ -134,12 +137,12 @@ impl<P: SpeedProfile> MultiAxleModel<P> {
     }
 
     /// The series system `[x; z]`.
-    pub fn series(&self) -> &Series<MultiPointInput<P>, RigidModel> {
+    pub fn series(&self) -> &Series<I, RigidModel> {
         &self.series
     }
 
-    /// The multi-point input.
-    pub fn input(&self) -> &MultiPointInput<P> {
+    /// The input (one profile at every axle, or several mixed).
+    pub fn input(&self) -> &I {
         self.series.filter()
     }
 
@@ -175,14 +178,21 @@ impl<P: SpeedProfile> MultiAxleModel<P> {
         let n = LinearSystem::state_dim(self);
         let mut a = Mat::<f64>::zeros(n, n);
         self.drift_into(t, a.as_mut());
-        let mut b = Mat::<f64>::zeros(n, 1);
+        let m = LinearSystem::noise_dim(self);
+        let mut b = Mat::<f64>::zeros(n, m);
         self.diffusion_into(t, b.as_mut());
-        let mut w = Mat::<f64>::zeros(1, 1);
+        let mut w = Mat::<f64>::zeros(m, m);
         self.noise_intensity_into(w.as_mut());
         let mut q = Mat::<f64>::zeros(n, n);
         for j in 0..n {
             for i in 0..n {
-                q[(i, j)] = b[(i, 0)] * w[(0, 0)] * b[(j, 0)];
+                let mut s = 0.0;
+                for a in 0..m {
+                    for c in 0..m {
+                        s += b[(i, a)] * w[(a, c)] * b[(j, c)];
+                    }
+                }
+                q[(i, j)] = s;
             }
         }
         crate::lyapunov::lyap(a.as_ref(), q.as_ref())
@@ -229,7 +239,7 @@ impl<P: SpeedProfile> MultiAxleModel<P> {
     }
 }
 
-impl<P: SpeedProfile> LinearSystem for MultiAxleModel<P> {
+impl<P: SpeedProfile, I: ContactInput<Speed = P>> LinearSystem for MultiAxleModel<P, I> {
     fn state_dim(&self) -> usize {
         self.series.state_dim()
     }
@@ -256,7 +266,7 @@ impl<P: SpeedProfile> LinearSystem for MultiAxleModel<P> {
     }
 }
 
-impl<P: SpeedProfile> OutputMap for MultiAxleModel<P> {
+impl<P: SpeedProfile, I: ContactInput<Speed = P>> OutputMap for MultiAxleModel<P, I> {
     fn output_dim(&self) -> usize {
         self.labels.len()
     }

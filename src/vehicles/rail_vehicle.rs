@@ -191,42 +191,50 @@ impl RailVehicle {
                 name: "body".into(),
                 mass: p.body_mass,
                 inertia: Some(p.body_inertia),
+                roll_inertia: None,
             },
             Body {
                 name: "bogie1".into(),
                 mass: p.bogie_mass,
                 inertia: Some(p.bogie_inertia),
+                roll_inertia: None,
             },
             Body {
                 name: "bogie2".into(),
                 mass: p.bogie_mass,
                 inertia: Some(p.bogie_inertia),
+                roll_inertia: None,
             },
             Body {
                 name: "wheelset1".into(),
                 mass: p.wheelset_mass,
                 inertia: None,
+                roll_inertia: None,
             },
             Body {
                 name: "wheelset2".into(),
                 mass: p.wheelset_mass,
                 inertia: None,
+                roll_inertia: None,
             },
             Body {
                 name: "wheelset3".into(),
                 mass: p.wheelset_mass,
                 inertia: None,
+                roll_inertia: None,
             },
             Body {
                 name: "wheelset4".into(),
                 mass: p.wheelset_mass,
                 inertia: None,
+                roll_inertia: None,
             },
         ];
         let pt = |name: &str, body: usize, xi: f64| Point {
             name: name.into(),
             body,
             xi,
+            eta: 0.0,
         };
         let points = vec![
             pt("body@front", 0, ac),

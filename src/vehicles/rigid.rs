@@ -1,15 +1,15 @@
-//! Rigid bodies with bounce and pitch on top of the mechanical builder.
+//! Rigid bodies with bounce, pitch and roll on top of the mechanical builder.
 //!
 //! The [`MechanicalBuilder`] assembles springs and dampers between named *points* (unit
 //! placeholder masses), which gives the stiffness and damping of the elements in point
 //! coordinates `z` (`K_z`, `C_z`, `F₀_z`, `F₁_z`). Each point lies on a rigid body with
-//! generalized coordinates bounce `y_b` and (optionally) pitch `θ_b`; a point at the
-//! longitudinal position `ξ` (m, positive forward) moves with `z = y_b + ξ θ_b`, so
-//! `z = T q`. The rigid-body model is the congruence
+//! generalized coordinates bounce `y_b` and (optionally) pitch `θ_b` and roll `φ_b`; a point
+//! at the longitudinal position `ξ` (m, positive forward) and lateral position `η` (m,
+//! positive to the left) moves with `z = y_b + ξ θ_b + η φ_b` (small angles), so `z = T q`. The rigid-body model is the congruence
 //!
 //! $$ M_q \ddot q + T^\mathsf T C_z T\\, \dot q + T^\mathsf T K_z T\\, q
 //!    = T^\mathsf T F_{0,z}\\, u + T^\mathsf T F_{1,z}\\, \dot u, \qquad
-//!    M_q = \mathrm{diag}(m_b, J_b, …), $$
+//!    M_q = \mathrm{diag}(m_b, J_b, I_b, …), $$
 //!
 //! with first-order form `ẋ = A_s x + E_s r`, `x = [q; q̇]`, `r = [u; u̇]`, as for a
 //! [`Structure`]. Output rows over `[x; r]` are built from `T` and the element list (point
@@ -28,42 +28,45 @@ pub(crate) struct Link {
     pub c: f64,
 }
 
-/// A body: name, mass, pitch inertia (`None`: bounce only).
+/// A body: name, mass, pitch inertia (`None`: no pitch), roll inertia (`None`: no roll).
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Body {
     pub name: String,
     pub mass: f64,
     pub inertia: Option<f64>,
+    pub roll_inertia: Option<f64>,
 }
 
-/// A point on a body at longitudinal position `xi`.
+/// A point on a body at longitudinal position `xi` (positive forward) and lateral position
+/// `eta` (positive to the left).
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Point {
     pub name: String,
     pub body: usize,
     pub xi: f64,
+    pub eta: f64,
 }
 
-/// Rigid bodies with bounce and pitch on top of the mechanical builder.
+/// Rigid bodies with bounce, pitch and roll on top of the mechanical builder.
 ///
 /// The [`MechanicalBuilder`] assembles springs and dampers between named *points* (unit
 /// placeholder masses), which gives the stiffness and damping of the elements in point
 /// coordinates `z` (`K_z`, `C_z`, `F₀_z`, `F₁_z`). Each point lies on a rigid body with
-/// generalized coordinates bounce `y_b` and (optionally) pitch `θ_b`; a point at the
-/// longitudinal position `ξ` (m, positive forward) moves with `z = y_b + ξ θ_b`, so
-/// `z = T q`. The rigid-body model is the congruence
+/// generalized coordinates bounce `y_b` and (optionally) pitch `θ_b` and roll `φ_b`; a point
+/// at the longitudinal position `ξ` (m, positive forward) and lateral position `η` (m,
+/// positive to the left) moves with `z = y_b + ξ θ_b + η φ_b` (small angles), so `z = T q`. The rigid-body model is the congruence
 ///
 /// $$ M_q \ddot q + T^\mathsf T C_z T\\, \dot q + T^\mathsf T K_z T\\, q
 ///    = T^\mathsf T F_{0,z}\\, u + T^\mathsf T F_{1,z}\\, \dot u, \qquad
-///    M_q = \mathrm{diag}(m_b, J_b, …), $$
+///    M_q = \mathrm{diag}(m_b, J_b, I_b, …), $$
 ///
 /// with first-order form `ẋ = A_s x + E_s r`, `x = [q; q̇]`, `r = [u; u̇]`, as for a
 /// [`Structure`]. Output rows over `[x; r]` are built from `T` and the element list (point
 /// accelerations, relative displacements of two points, element forces).
 ///
-/// A planar rigid-body model: a [`DrivenSystem`] on
-/// `x = [q; q̇]`, `q` the bounce (named after the body) and pitch (`"<body> pitch"`)
-/// coordinates, driven by `r = [u; u̇]` at its input points.
+/// A rigid-body model: a [`DrivenSystem`] on
+/// `x = [q; q̇]`, `q` the bounce (named after the body), pitch (`"<body> pitch"`) and roll
+/// (`"<body> roll"`) coordinates, driven by `r = [u; u̇]` at its input points.
 #[derive(Clone, Debug)]
 pub struct RigidModel {
     coords: Vec<String>,
@@ -86,32 +89,56 @@ impl RigidModel {
         links: Vec<Link>,
     ) -> Result<Self> {
         let mut coords = Vec::new();
+        // Columns of each body's bounce, pitch and roll coordinates.
         let mut col_of = Vec::with_capacity(bodies.len());
         let mut masses = Vec::new();
         for b in bodies {
             crate::check::positive("body mass (kg)", b.mass)?;
-            col_of.push(coords.len());
+            let bounce = coords.len();
             coords.push(b.name.clone());
             masses.push(b.mass);
-            if let Some(j) = b.inertia {
-                crate::check::positive("body pitch inertia (kg m²)", j)?;
-                coords.push(format!("{} pitch", b.name));
-                masses.push(j);
-            }
+            let pitch = match b.inertia {
+                Some(j) => {
+                    crate::check::positive("body pitch inertia (kg m²)", j)?;
+                    coords.push(format!("{} pitch", b.name));
+                    masses.push(j);
+                    Some(coords.len() - 1)
+                }
+                None => None,
+            };
+            let roll = match b.roll_inertia {
+                Some(j) => {
+                    crate::check::positive("body roll inertia (kg m²)", j)?;
+                    coords.push(format!("{} roll", b.name));
+                    masses.push(j);
+                    Some(coords.len() - 1)
+                }
+                None => None,
+            };
+            col_of.push((bounce, pitch, roll));
         }
         let (np, nq) = (points.len(), coords.len());
         let mut t = Mat::<f64>::zeros(np, nq);
         let mut builder = MechanicalBuilder::new();
         for (i, p) in points.iter().enumerate() {
-            let c = col_of[p.body];
+            let (c, pitch, roll) = col_of[p.body];
             t[(i, c)] = 1.0;
-            if bodies[p.body].inertia.is_some() {
-                t[(i, c + 1)] = p.xi;
+            if let Some(cp) = pitch {
+                t[(i, cp)] = p.xi;
             } else if p.xi != 0.0 {
                 return Err(Error::InvalidElement {
                     kind: "point",
                     name: p.name.clone(),
                     problem: "lies off the centre of a body without pitch: give the body a pitch inertia or put the point at ξ = 0",
+                });
+            }
+            if let Some(cr) = roll {
+                t[(i, cr)] = p.eta;
+            } else if p.eta != 0.0 {
+                return Err(Error::InvalidElement {
+                    kind: "point",
+                    name: p.name.clone(),
+                    problem: "lies off the centre line of a body without roll: give the body a roll inertia or put the point at η = 0",
                 });
             }
             builder = builder.mass(&p.name, 1.0)?;
@@ -264,6 +291,30 @@ impl RigidModel {
                     }
                     for j in 0..2 * p {
                         row[2 * nq + j] += tic * self.e[(nq + c, j)];
+                    }
+                }
+            }
+        }
+        Ok(row)
+    }
+
+    /// Row over `[x; r]` of the displacement (`order = 0`), velocity (1) or acceleration (2)
+    /// of `Σ w_c q_c`, a combination of coordinates (a point of a body that carries no
+    /// element: `y + ξ θ + η φ`).
+    pub(crate) fn coordinates_row(&self, terms: &[(&str, f64)], order: usize) -> Result<Vec<f64>> {
+        let (nq, p) = (self.coords.len(), self.inputs.len());
+        let mut row = vec![0.0; self.width()];
+        for &(name, w) in terms {
+            let c = self.coord_index(name)?;
+            match order {
+                0 => row[c] += w,
+                1 => row[nq + c] += w,
+                _ => {
+                    for j in 0..2 * nq {
+                        row[j] += w * self.a[(nq + c, j)];
+                    }
+                    for j in 0..2 * p {
+                        row[2 * nq + j] += w * self.e[(nq + c, j)];
                     }
                 }
             }

@@ -2,6 +2,8 @@
 //! list of every covariance stepper, so one harness runs every stepper on every problem.
 #![allow(dead_code)]
 
+pub mod freq;
+
 use faer::{Mat, MatMut, mat};
 use randvib::covariance::{CovarianceSolver, CrankNicolson, Exponential, ThetaMethod};
 use randvib::{LinearSystem, StateSpace};
