@@ -5,8 +5,10 @@
 //! `START_SUBSTEPS`-fold before `START_UNTIL` as in `examples/rail_vehicle.rs`),
 //! `rail_vehicle_run/adaptive` (Magnus-6, rtol 1e-6), `rail_vehicle_run/crank-nicolson`
 //! (fixed step `CN_DT`), `rail_vehicle_run/monte-carlo-256` (256 paths at dt = 1 ms; the
-//! 4,000-path figure scales linearly). The adaptive and Crank–Nicolson runs take minutes
-//! (docs/benchmarks.md); run them alone with a filter.
+//! 4,000-path figure scales linearly), `rail_vehicle_run/two-rails-cascade` (the
+//! `TwoRailVehicle` with roll on level and cross-level, 127 states, the same cascade run).
+//! The adaptive and Crank–Nicolson runs take minutes (docs/benchmarks.md); run them alone
+//! with a filter.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use faer::Mat;
@@ -14,10 +16,13 @@ use randvib::covariance::{
     AdaptiveOptions, CascadeExponential, CrankNicolson, StartUp, SubSteps, propagate,
     propagate_adaptive,
 };
-use randvib::excitation::{DelayOptions, IrregularityLevel, OreB176, SinusoidalSpeed};
+use randvib::excitation::{
+    CrossLevelForm, DelayOptions, IrregularityLevel, OreB176, OreB176Rails, Sidedness,
+    SinusoidalSpeed,
+};
 use randvib::monte_carlo::ProfileMonteCarlo;
 use randvib::time::{Schedule, TimeGrid};
-use randvib::vehicles::{MultiAxleModel, RailVehicle};
+use randvib::vehicles::{MultiAxleModel, RailVehicle, TwoRailVehicle};
 use std::time::Duration;
 
 /// Crank–Nicolson step that meets 1e-6 relative on the outputs against the adaptive run
@@ -83,6 +88,39 @@ fn bench(c: &mut Criterion) {
             let grid = TimeGrid::spanning(0.0, 120.0, CN_DT).unwrap();
             let mut cn = CrankNicolson::new(&m).unwrap();
             propagate(&m, &mut cn, &grid, k.as_mut(), &Schedule::End, |_, _, _| {}).unwrap();
+            k[(0, 0)]
+        })
+    });
+    let two = TwoRailVehicle::passenger()
+        .on_track(
+            &OreB176::paper(IrregularityLevel::High),
+            &OreB176Rails::cross_level(IrregularityLevel::High, Sidedness::TwoSided),
+            CrossLevelForm::Angle {
+                half_gauge: OreB176Rails::HALF_GAUGE,
+            },
+            SinusoidalSpeed::paper(),
+            DelayOptions::new(),
+        )
+        .unwrap();
+    let k2 = two.initial_covariance().unwrap();
+    group.bench_function("two-rails-cascade", |b| {
+        b.iter(|| {
+            let mut k = k2.clone();
+            let grid = TimeGrid::spanning(0.0, 120.0, CASCADE_DT).unwrap();
+            let split = 2 * two.structure().coordinate_count();
+            let mut s = SubSteps::new(
+                CascadeExponential::new(&two, split).unwrap(),
+                StartUp::new(START_UNTIL, START_SUBSTEPS).unwrap(),
+            );
+            propagate(
+                &two,
+                &mut s,
+                &grid,
+                k.as_mut(),
+                &Schedule::End,
+                |_, _, _| {},
+            )
+            .unwrap();
             k[(0, 0)]
         })
     });

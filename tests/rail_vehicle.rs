@@ -4,6 +4,8 @@
 //!     delays `e^{−iω d_j / v}` against the stationary covariance of the Padé model;
 //! (b) at variable speed, Monte Carlo with one realized spatial profile per path (no delay
 //!     approximation anywhere) against covariance propagation.
+//!
+//! The vehicle on two rails (level and cross-level, roll) is the module `two_rails`.
 
 use faer::Mat;
 use randvib::covariance::{AdaptiveOptions, Schedule, propagate_adaptive};
@@ -16,6 +18,8 @@ use randvib::vehicles::{HalfCar, MultiAxleModel, RailVehicle, RailVehicleParamet
 use randvib::{LinearSystem, OutputMap};
 
 mod common;
+#[path = "rail_vehicle/two_rails.rs"]
+mod two_rails;
 
 /// `σ²` of every catalogue output at constant speed `v`, from the frequency domain with the
 /// exact delays: `2 ∫_0^∞ |c_x (iωI − A)⁻¹ E ρ + c_r ρ|² S(ω/v)/v dω`,
@@ -32,7 +36,9 @@ fn frequency_domain(
     common::freq::output_variances(a, e, rows, offsets, &[vec![1.0]], &[&density], v, 150_000)
 }
 
-fn stationary_std<P: SpeedProfile>(model: &MultiAxleModel<P>) -> Vec<f64> {
+fn stationary_std<P: SpeedProfile, I: randvib::excitation::ContactInput<Speed = P>>(
+    model: &MultiAxleModel<P, I>,
+) -> Vec<f64> {
     let k = model.stationary_covariance_at(0.0).unwrap();
     model.output_std(0.0, k.as_ref()).unwrap()
 }

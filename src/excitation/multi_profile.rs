@@ -274,6 +274,60 @@ impl<P: SpeedProfile> MultiProfileInput<P> {
         self.hf.as_ref()
     }
 
+    /// A structure driven through this input, as profile `k` alone sees it: with the
+    /// structure's input matrix `E_s` over `r = [u; u̇]` (`u` point by point and channel by
+    /// channel, `2 p C` columns) and output rows over `[x; u; u̇]`, returns `E_k` and the rows
+    /// over `[x; u_k; u̇_k]` (`2p` input columns) in which profile `k` drives point `j`
+    /// through `u_{jc} = M_ck u_k(x − d_j)`. Because the profiles are independent, the
+    /// covariance of the outputs is the sum over `k` of the covariances of these
+    /// single-profile systems; [`ProfileMonteCarlo`](crate::monte_carlo::ProfileMonteCarlo)
+    /// runs each of them on realized profiles.
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] for `k` not below the number of profiles;
+    /// [`Error::DimensionMismatch`] if `E_s` has not `2 p C` columns or the rows not
+    /// `n_x + 2 p C`.
+    pub fn single_profile_structure(
+        &self,
+        k: usize,
+        e_s: MatRef<'_, f64>,
+        rows: MatRef<'_, f64>,
+    ) -> Result<(Mat<f64>, Mat<f64>)> {
+        if k >= self.parts.len() {
+            return Err(Error::OutOfRange {
+                what: "profile index k of single_profile_structure",
+                value: k as f64,
+                min: 0.0,
+                max: self.parts.len() as f64 - 1.0,
+            });
+        }
+        let (np, nc, nx) = (self.offsets().len(), self.channels(), e_s.nrows());
+        let p = np * nc;
+        crate::check::shape("structure input matrix E_s", e_s, nx, 2 * p)?;
+        crate::check::shape("output rows over [x; u; u̇]", rows, rows.nrows(), nx + 2 * p)?;
+        let mut ek = Mat::<f64>::zeros(nx, 2 * np);
+        let mut ck = Mat::<f64>::zeros(rows.nrows(), nx + 2 * np);
+        for o in 0..rows.nrows() {
+            for i in 0..nx {
+                ck[(o, i)] = rows[(o, i)];
+            }
+        }
+        for j in 0..np {
+            for c in 0..nc {
+                let w = self.mix[(c, k)];
+                for i in 0..nx {
+                    ek[(i, j)] += w * e_s[(i, j * nc + c)];
+                    ek[(i, np + j)] += w * e_s[(i, p + j * nc + c)];
+                }
+                for o in 0..rows.nrows() {
+                    ck[(o, nx + j)] += w * rows[(o, nx + j * nc + c)];
+                    ck[(o, nx + np + j)] += w * rows[(o, nx + p + j * nc + c)];
+                }
+            }
+        }
+        Ok((ek, ck))
+    }
+
     /// The stationary covariance of `z`: block diagonal, the profiles' own.
     ///
     /// # Errors
