@@ -40,8 +40,13 @@
 //!    (\Phi D \Phi^\mathsf T)_{vv} = \Phi_v D_{vv} \Phi_v^\mathsf T + \Phi_{vz} M^\mathsf T + M \Phi_{vz}^\mathsf T , $$
 //!
 //! so no Van Loan block of twice the state dimension is formed: one exponential of `A h`
-//! (`n × n`), one Sylvester factorization (`n_x`, `n_z`), three Sylvester and two Lyapunov
-//! solves per step (the Lyapunov factorization of `A_v` is kept while `A_v` does not change).
+//! (`n × n`, its products on the three non-zero blocks of the block-triangular `A`, its
+//! balancing started from the previous step's), one Sylvester factorization (`n_x`, `n_z`),
+//! three Sylvester and two Lyapunov solves per step. The Lyapunov factorization of `A_v` is
+//! kept while `A_v` does not change, and so is the Sylvester one while `A_v` does not change
+//! and `A_z = c A_z0` (a spatial filter at speed `v(t)`): the Schur form of `c A_z0ᵀ` is the
+//! kept one scaled, with no new decomposition. Together these took a third off the step of
+//! the two-rail vehicle (callgrind, docs/benchmarks.md).
 //!
 //! **Accuracy.** Exact for time-invariant systems (then `K̇_∞ = 0` and everything is computed
 //! once per step size). For time-varying ones the step is second order *uniformly in the
@@ -130,8 +135,13 @@ const POSITIVITY_SLACK: f64 = 1e-10;
 ///    (\Phi D \Phi^\mathsf T)_{vv} = \Phi_v D_{vv} \Phi_v^\mathsf T + \Phi_{vz} M^\mathsf T + M \Phi_{vz}^\mathsf T , $$
 ///
 /// so no Van Loan block of twice the state dimension is formed: one exponential of `A h`
-/// (`n × n`), one Sylvester factorization (`n_x`, `n_z`), three Sylvester and two Lyapunov
-/// solves per step (the Lyapunov factorization of `A_v` is kept while `A_v` does not change).
+/// (`n × n`, its products on the three non-zero blocks of the block-triangular `A`, its
+/// balancing started from the previous step's), one Sylvester factorization (`n_x`, `n_z`),
+/// three Sylvester and two Lyapunov solves per step. The Lyapunov factorization of `A_v` is
+/// kept while `A_v` does not change, and so is the Sylvester one while `A_v` does not change
+/// and `A_z = c A_z0` (a spatial filter at speed `v(t)`): the Schur form of `c A_z0ᵀ` is the
+/// kept one scaled, with no new decomposition. Together these took a third off the step of
+/// the two-rail vehicle (callgrind, docs/benchmarks.md).
 ///
 /// **Accuracy.** Exact for time-invariant systems (then `K̇_∞ = 0` and everything is computed
 /// once per step size). For time-varying ones the step is second order *uniformly in the
@@ -190,9 +200,16 @@ pub struct CascadeExponential {
     /// `A h` balanced (column-major), its balancing exponents, and `Φ`.
     ah: Vec<f64>,
     ah_exp: Vec<i32>,
+    /// The balancing found on top of the previous step's (warm start), and whether
+    /// `ah_exp` holds a previous step's balancing.
+    ah_inc: Vec<i32>,
+    ah_warm: bool,
     phi: Mat<f64>,
     syl: Sylvester,
     syl_aux: Sylvester,
+    /// The kept bases of `syl` and `syl_aux`.
+    syl_base: SylBase,
+    aux_base: SylBase,
     lyap: Lyapunov,
     /// `A_v` the Lyapunov solver was factored for.
     lyap_av: Mat<f64>,
@@ -227,6 +244,44 @@ pub struct CascadeExponential {
 
 fn mul(dst: MatMut<'_, f64>, acc: Accum, a: MatRef<'_, f64>, b: MatRef<'_, f64>, alpha: f64) {
     matmul(dst, acc, a, b, alpha, Par::Seq);
+}
+
+/// `dst (=|+=) a b` for block upper-triangular `a`, `b` (first `nx` rows and columns the
+/// `v` block, `a_zv = b_zv = 0`): the three non-zero blocks only; `dst_zv` is left as it is
+/// (zero for the workspaces of [`TaylorExp`], which start at zero and are never written
+/// there).
+fn mul_upper(
+    nx: usize,
+    dst: MatMut<'_, f64>,
+    acc: Accum,
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    alpha: f64,
+) {
+    let n = a.nrows();
+    let nz = n - nx;
+    let mut dst = dst;
+    let (av, avz, az) = (
+        a.submatrix(0, 0, nx, nx),
+        a.submatrix(0, nx, nx, nz),
+        a.submatrix(nx, nx, nz, nz),
+    );
+    let (bv, bvz, bz) = (
+        b.submatrix(0, 0, nx, nx),
+        b.submatrix(0, nx, nx, nz),
+        b.submatrix(nx, nx, nz, nz),
+    );
+    mul(dst.as_mut().submatrix_mut(0, 0, nx, nx), acc, av, bv, alpha);
+    mul(
+        dst.as_mut().submatrix_mut(nx, nx, nz, nz),
+        acc,
+        az,
+        bz,
+        alpha,
+    );
+    let mut dvz = dst.as_mut().submatrix_mut(0, nx, nx, nz);
+    mul(dvz.as_mut(), acc, av, bvz, alpha);
+    mul(dvz, Accum::Add, avz, bz, alpha);
 }
 
 fn max_abs(m: MatRef<'_, f64>) -> f64 {
@@ -271,7 +326,9 @@ fn check_cascade(m: &SystemMatrices, nx: usize) -> Result<()> {
     Ok(())
 }
 
-/// Checks that `p` is stationary for the input block of `mats`.
+/// Checks that `p` is stationary for the input block of `mats`; returns `Some(c)` when
+/// `A_z = c A_z0` and `Q_z = c Q_z0` to `4ε` of their largest entries (then the Schur form of
+/// `A_z` is that of `A_z0` scaled, see [`factor_syl`]).
 fn check_stationary(
     mats: &SystemMatrices,
     nx: usize,
@@ -279,7 +336,7 @@ fn check_stationary(
     az0: &Mat<f64>,
     qz0: &Mat<f64>,
     res: &mut Mat<f64>,
-) -> Result<()> {
+) -> Result<Option<f64>> {
     let nz = p.nrows();
     let az = mats.a.as_ref().submatrix(nx, nx, nz, nz);
     let qz = mats.q.as_ref().submatrix(nx, nx, nz, nz);
@@ -307,7 +364,7 @@ fn check_stationary(
             }
         }
         if proportional {
-            return Ok(());
+            return Ok(Some(c));
         }
     }
     // General path: the residual A_z P + P A_zᵀ + Q_z.
@@ -326,13 +383,20 @@ fn check_stationary(
             hint: "CascadeExponential needs an input block whose stationary covariance does not change (a spatial filter at any speed); use Exponential or CrankNicolson otherwise",
         });
     }
-    Ok(())
+    Ok(None)
 }
 
 /// `e^X` by scaling and squaring of the degree-15 Taylor polynomial (Paterson–Stockmeyer,
 /// six products), the products on faer's kernels: `X/2^s` has `‖·‖₁ ≤ 1/2`, where the
 /// truncation error `2^{−15}/15! ≈ 2·10⁻¹⁷` is below the unit round-off.
+///
+/// `X` is block upper triangular (`X_zv = 0`, the cascade form), and so is every power and
+/// polynomial of it: the products form only the three non-zero blocks,
+/// `(AB)_v = A_v B_v`, `(AB)_vz = A_v B_vz + A_vz B_z`, `(AB)_z = A_z B_z`, and the zero block
+/// stays exactly zero — `n_x³ + n_x² n_z + n_x n_z² + n_z³` multiplications instead of `n³`
+/// (39 % fewer for the two-rail vehicle, `n_x = 34`, `n_z = 93`).
 struct TaylorExp {
+    nx: usize,
     x: Mat<f64>,
     x2: Mat<f64>,
     x3: Mat<f64>,
@@ -353,9 +417,10 @@ const INV_FACTORIAL: [f64; 16] = {
 };
 
 impl TaylorExp {
-    fn new(n: usize) -> Self {
+    fn new(n: usize, nx: usize) -> Self {
         let z = || Mat::<f64>::zeros(n, n);
         Self {
+            nx,
             x: z(),
             x2: z(),
             x3: z(),
@@ -366,7 +431,7 @@ impl TaylorExp {
     }
 
     fn exp(&mut self, a: MatRef<'_, f64>, mut out: MatMut<'_, f64>) -> Result<()> {
-        let n = a.nrows();
+        let (n, nx) = (a.nrows(), self.nx);
         let mut norm = 0.0f64;
         for j in 0..n {
             let mut c = 0.0;
@@ -400,21 +465,24 @@ impl TaylorExp {
                 self.x[(i, j)] = crate::linalg::balance::ldexp(a[(i, j)], -s);
             }
         }
-        mul(
+        mul_upper(
+            nx,
             self.x2.as_mut(),
             Accum::Replace,
             self.x.as_ref(),
             self.x.as_ref(),
             1.0,
         );
-        mul(
+        mul_upper(
+            nx,
             self.x3.as_mut(),
             Accum::Replace,
             self.x2.as_ref(),
             self.x.as_ref(),
             1.0,
         );
-        mul(
+        mul_upper(
+            nx,
             self.x4.as_mut(),
             Accum::Replace,
             self.x2.as_ref(),
@@ -438,7 +506,8 @@ impl TaylorExp {
         block(&mut self.acc, 3, &self.x, &self.x2, &self.x3);
         for j in (0..3).rev() {
             block(&mut self.tmp, j, &self.x, &self.x2, &self.x3);
-            mul(
+            mul_upper(
+                nx,
                 self.tmp.as_mut(),
                 Accum::Add,
                 self.x4.as_ref(),
@@ -448,7 +517,8 @@ impl TaylorExp {
             std::mem::swap(&mut self.tmp, &mut self.acc);
         }
         for _ in 0..s {
-            mul(
+            mul_upper(
+                nx,
                 self.tmp.as_mut(),
                 Accum::Replace,
                 self.acc.as_ref(),
@@ -473,6 +543,45 @@ macro_rules! solves {
             cvv: &mut $s.cvv,
         }
     };
+}
+
+/// What a Sylvester workspace of the stepper keeps for [`factor_syl`]: the `A_v` and the
+/// factor `c` (`A_z = c A_z0`) of its kept base.
+#[derive(Clone, Debug)]
+struct SylBase {
+    av: Mat<f64>,
+    c: Option<f64>,
+}
+
+/// Largest ratio `c / c_base` (and its inverse) for which the kept Schur form is rescaled
+/// instead of recomputed (the normalization of the factorization stays well inside range).
+const MAX_RESCALE: f64 = 16.0;
+
+/// Factors `syl` for `A_v`, `A_zᵀ`. When `A_v` is the one of the kept base and
+/// `A_z = c A_z0` (`c` from [`check_stationary`]), the Schur form of `A_zᵀ` is the kept one
+/// scaled by `c / c_base` (a spatial filter at another speed: `A_z = v(t) 𝔽`), and no Schur
+/// decomposition is computed; otherwise both are factored and kept as the new base.
+fn factor_syl(
+    syl: &mut Sylvester,
+    base: &mut SylBase,
+    av: MatRef<'_, f64>,
+    az: MatRef<'_, f64>,
+    c: Option<f64>,
+) -> Result<()> {
+    if let (Some(c), Some(c0)) = (c, base.c) {
+        let r = c / c0;
+        if (1.0 / MAX_RESCALE..=MAX_RESCALE).contains(&r) && base.av.as_ref() == av {
+            return syl.rescale_b(r);
+        }
+    }
+    base.c = None;
+    syl.factor(av, az.transpose())?;
+    if c.is_some() {
+        syl.keep_b_base();
+        base.av.copy_from(av);
+        base.c = c;
+    }
+    Ok(())
 }
 
 /// Workspace of the stationary solves.
@@ -533,10 +642,14 @@ impl Solves<'_> {
         Ok(())
     }
 
-    /// `K_∞` of the frozen system in `mats` into `x`, `y` (factoring `syl`).
+    /// `K_∞` of the frozen system in `mats` into `x`, `y` (factoring `syl` through
+    /// [`factor_syl`] with its kept base `base` and the proportionality factor `c`).
+    #[allow(clippy::too_many_arguments)]
     fn stationary(
         &mut self,
         syl: &mut Sylvester,
+        base: &mut SylBase,
+        c: Option<f64>,
         mats: &SystemMatrices,
         nx: usize,
         p: &Mat<f64>,
@@ -550,7 +663,7 @@ impl Solves<'_> {
             a.submatrix(0, nx, nx, nz),
             a.submatrix(nx, nx, nz, nz),
         );
-        syl.factor(av, az.transpose())?;
+        factor_syl(syl, base, av, az, c)?;
         mul(self.gp.as_mut(), Accum::Replace, g, p.as_ref(), 1.0);
         let gp = std::mem::replace(self.gp, Mat::new());
         let r = self.solve(
@@ -652,12 +765,22 @@ impl CascadeExponential {
             qz0,
             aux: mid.clone(),
             mid,
-            taylor: TaylorExp::new(n),
+            taylor: TaylorExp::new(n, nx),
             ah: vec![0.0; n * n],
             ah_exp: vec![0; n],
+            ah_inc: vec![0; n],
+            ah_warm: false,
             phi: z(n, n),
             syl: Sylvester::new(nx, nz),
             syl_aux: Sylvester::new(nx, nz),
+            syl_base: SylBase {
+                av: z(nx, nx),
+                c: None,
+            },
+            aux_base: SylBase {
+                av: z(nx, nx),
+                c: None,
+            },
             lyap: Lyapunov::new(nx),
             lyap_av: z(nx, nx),
             lyap_ready: false,
@@ -740,7 +863,7 @@ impl CascadeExponential {
         self.mid.evaluate(system, tm)?;
         let n = self.n;
         check_cascade(&self.mid, self.nx)?;
-        check_stationary(
+        let c = check_stationary(
             &self.mid,
             self.nx,
             &self.p,
@@ -755,7 +878,26 @@ impl CascadeExponential {
                 self.ah[i + n * j] = self.mid.a[(i, j)] * h;
             }
         }
-        crate::linalg::balance::balance(&mut self.ah, n, &mut self.ah_exp);
+        // Warm start: consecutive steps' generators differ little, so the previous step's
+        // balancing (exact powers of two) is applied first and refined, which takes one or
+        // two sweeps instead of many.
+        if self.ah_warm {
+            for j in 0..n {
+                for i in 0..n {
+                    let e = self.ah_exp[j] - self.ah_exp[i];
+                    if e != 0 {
+                        self.ah[i + n * j] = crate::linalg::balance::ldexp(self.ah[i + n * j], e);
+                    }
+                }
+            }
+        } else {
+            self.ah_exp.fill(0);
+        }
+        crate::linalg::balance::balance(&mut self.ah, n, &mut self.ah_inc);
+        for (e, &d) in self.ah_exp.iter_mut().zip(&self.ah_inc) {
+            *e += d;
+        }
+        self.ah_warm = true;
         self.taylor.exp(
             MatRef::from_column_major_slice(&self.ah, n, n),
             self.phi.as_mut(),
@@ -771,6 +913,8 @@ impl CascadeExponential {
         let nx = self.nx;
         solves!(self).stationary(
             &mut self.syl,
+            &mut self.syl_base,
+            c,
             &self.mid,
             nx,
             &self.p,
@@ -808,9 +952,18 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for CascadeExponential {
                 _ => {
                     self.aux.evaluate(system, t)?;
                     check_cascade(&self.aux, nx)?;
-                    check_stationary(&self.aux, nx, &self.p, &self.az0, &self.qz0, &mut self.res)?;
+                    let c = check_stationary(
+                        &self.aux,
+                        nx,
+                        &self.p,
+                        &self.az0,
+                        &self.qz0,
+                        &mut self.res,
+                    )?;
                     solves!(self).stationary(
                         &mut self.syl_aux,
+                        &mut self.aux_base,
+                        c,
                         &self.aux,
                         nx,
                         &self.p,

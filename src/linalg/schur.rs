@@ -244,6 +244,22 @@ impl RealSchur {
     pub(crate) fn wi_slice(&self) -> &[f64] {
         &self.wi
     }
+
+    /// The Schur form of `r A` from a saved one of `A` (`t`, `wr`, `wi` as the slices of
+    /// this workspace returned them) and the same `Q`: `r A = Q (r T) Qᵀ`, `r > 0` (a real
+    /// Schur form stays one under a positive scaling, its 2 × 2 blocks standardized).
+    pub(crate) fn set_scaled(&mut self, t: &[f64], wr: &[f64], wi: &[f64], r: f64) {
+        debug_assert!(r > 0.0 && r.is_finite());
+        for (d, &x) in self.t.iter_mut().zip(t) {
+            *d = r * x;
+        }
+        for (d, &x) in self.wr.iter_mut().zip(wr) {
+            *d = r * x;
+        }
+        for (d, &x) in self.wi.iter_mut().zip(wi) {
+            *d = r * x;
+        }
+    }
 }
 
 /// Householder vector: given `alpha` and `x`, returns `(beta, tau)` and overwrites `x` with `v₂..`

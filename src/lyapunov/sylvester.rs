@@ -52,6 +52,11 @@ pub struct Sylvester {
     factored: bool,
     w1: Vec<f64>,
     w2: Vec<f64>,
+    /// The factored `B` kept by [`keep_b_base`](Self::keep_b_base): its normalized Schur
+    /// form and eigenvalues (empty until kept).
+    tb_base: Vec<f64>,
+    wrb_base: Vec<f64>,
+    wib_base: Vec<f64>,
 }
 
 impl Sylvester {
@@ -73,7 +78,65 @@ impl Sylvester {
             factored: false,
             w1: vec![0.0; m * n],
             w2: vec![0.0; m * n],
+            tb_base: Vec::new(),
+            wrb_base: Vec::new(),
+            wib_base: Vec::new(),
         }
+    }
+
+    /// Keeps the currently factored `B` as the base of [`rescale_b`](Self::rescale_b).
+    /// Allocates once (the first call); requires a successful [`factor`](Self::factor).
+    pub(crate) fn keep_b_base(&mut self) {
+        if !self.factored {
+            self.tb_base.clear();
+            return;
+        }
+        self.tb_base.clear();
+        self.tb_base.extend_from_slice(self.sb.t_slice());
+        self.wrb_base.clear();
+        self.wrb_base.extend_from_slice(self.sb.wr_slice());
+        self.wib_base.clear();
+        self.wib_base.extend_from_slice(self.sb.wi_slice());
+    }
+
+    /// Re-factors for the same `A` and `B = r B_base` (`B_base` the `B` kept by
+    /// [`keep_b_base`](Self::keep_b_base), `r > 0`) without a new Schur decomposition:
+    /// `r B = 2^α D_b Q (r T̂) Qᵀ D_b⁻¹`. The separation of the spectra is checked again.
+    ///
+    /// # Errors
+    /// [`Error::InvalidModel`] without a kept base; [`Error::OutOfRange`] for `r` not
+    /// positive and finite; [`Error::SingularEquation`] as for [`factor`](Self::factor).
+    pub(crate) fn rescale_b(&mut self, r: f64) -> Result<()> {
+        self.factored = false;
+        if self.tb_base.len() != self.n * self.n {
+            return Err(Error::InvalidModel {
+                what: "Sylvester::rescale_b was called without a kept base",
+                hint: "factor(a, b) and keep_b_base() first",
+            });
+        }
+        if !(r.is_finite() && r > 0.0) {
+            return Err(Error::OutOfRange {
+                what: "scale r of Sylvester::rescale_b",
+                value: r,
+                min: f64::MIN_POSITIVE,
+                max: f64::MAX,
+            });
+        }
+        self.sb
+            .set_scaled(&self.tb_base, &self.wrb_base, &self.wib_base, r);
+        let norms = frobenius(self.sa.t_slice()) + frobenius(self.sb.t_slice());
+        check_pairs(
+            WHAT_SYL,
+            (self.sa.wr_slice(), self.sa.wi_slice()),
+            (self.sb.wr_slice(), self.sb.wi_slice()),
+            norms,
+            false,
+            self.alpha,
+        )?;
+        let big = max_abs(self.sa.t_slice()).max(max_abs(self.sb.t_slice()));
+        self.smin = (f64::EPSILON * big).max(f64::MIN_POSITIVE);
+        self.factored = true;
+        Ok(())
     }
 
     /// The dimensions `(m, n)` of `X`.
@@ -195,4 +258,42 @@ pub fn sylvester(a: MatRef<'_, f64>, b: MatRef<'_, f64>, c: MatRef<'_, f64>) -> 
     let mut x = Mat::zeros(m, n);
     solver.solve(c, x.as_mut())?;
     Ok(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A rescaled kept factorization solves the equation of the scaled `B` as a fresh one
+    /// does, and refuses a missing base or a bad scale.
+    #[test]
+    fn rescaled_base_matches_a_fresh_factorization() {
+        let a = faer::mat![[-1.0, 2.0, 0.0], [0.5, -3.0, 1.0], [0.0, 0.2, -0.7]];
+        let b0 = faer::mat![[-2.0, 1.0], [-4.0, -1.5]];
+        let c = faer::mat![[1.0, -2.0], [0.3, 0.7], [-1.1, 2.5]];
+        let mut kept = Sylvester::new(3, 2);
+        assert!(matches!(kept.rescale_b(2.0), Err(Error::InvalidModel { .. })));
+        kept.factor(a.as_ref(), b0.as_ref()).unwrap();
+        kept.keep_b_base();
+        for r in [0.3, 1.0, 2.7, 11.0] {
+            let b = Mat::<f64>::from_fn(2, 2, |i, j| r * b0[(i, j)]);
+            let mut fresh = Sylvester::new(3, 2);
+            fresh.factor(a.as_ref(), b.as_ref()).unwrap();
+            kept.rescale_b(r).unwrap();
+            let (mut x1, mut x2) = (Mat::<f64>::zeros(3, 2), Mat::<f64>::zeros(3, 2));
+            fresh.solve(c.as_ref(), x1.as_mut()).unwrap();
+            kept.solve(c.as_ref(), x2.as_mut()).unwrap();
+            // And the residual of the rescaled solution itself.
+            let res = &a * &x2 + &x2 * &b + &c;
+            for i in 0..3 {
+                for j in 0..2 {
+                    assert!((x1[(i, j)] - x2[(i, j)]).abs() < 1e-13, "r = {r}");
+                    assert!(res[(i, j)].abs() < 1e-13, "r = {r}");
+                }
+            }
+        }
+        for r in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(matches!(kept.rescale_b(r), Err(Error::OutOfRange { .. })));
+        }
+    }
 }
