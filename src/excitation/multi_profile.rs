@@ -229,6 +229,20 @@ impl<P: SpeedProfile + Clone> MultiProfileInput<P> {
 }
 
 impl<P: SpeedProfile> MultiProfileInput<P> {
+    /// Checks that with the first contact point at `x₀` (m from the start of the profiles) at
+    /// `t = 0` every contact point is on them (`x₀ ≥ d_{p−1}`), as
+    /// [`MultiPointInput::starting_at`], and returns the input unchanged.
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] if the rear contact point would start before the profiles begin.
+    pub fn starting_at(self, x0: f64) -> Result<Self> {
+        let mut parts = Vec::with_capacity(self.parts.len());
+        for p in self.parts {
+            parts.push(p.starting_at(x0)?);
+        }
+        Ok(Self { parts, ..self })
+    }
+
     /// The profiles, each on the same offsets and speed.
     pub fn profiles(&self) -> &[MultiPointInput<P>] {
         &self.parts

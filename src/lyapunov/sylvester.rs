@@ -272,7 +272,10 @@ mod tests {
         let b0 = faer::mat![[-2.0, 1.0], [-4.0, -1.5]];
         let c = faer::mat![[1.0, -2.0], [0.3, 0.7], [-1.1, 2.5]];
         let mut kept = Sylvester::new(3, 2);
-        assert!(matches!(kept.rescale_b(2.0), Err(Error::InvalidModel { .. })));
+        assert!(matches!(
+            kept.rescale_b(2.0),
+            Err(Error::InvalidModel { .. })
+        ));
         kept.factor(a.as_ref(), b0.as_ref()).unwrap();
         kept.keep_b_base();
         for r in [0.3, 1.0, 2.7, 11.0] {

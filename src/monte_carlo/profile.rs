@@ -155,6 +155,81 @@ impl ProfileRun {
     }
 }
 
+/// Largest `‖F Δ‖₁` for which a gap's noise covariance is integrated by quadrature
+/// ([`noise_by_quadrature`]) rather than taken as `P − e^{FΔ} P e^{FᵀΔ}`.
+const QUADRATURE_NORM: f64 = 0.25;
+
+/// Terms of the Taylor series of `e^{Fs} g` (`F^j g / j!`) kept for [`noise_by_quadrature`]:
+/// for `‖F s‖₁ ≤ 1/4` the remainder after 24 terms is below `4^{−24}/24! ≈ 10⁻³⁸` of `‖g‖`.
+const TAYLOR_TERMS: usize = 24;
+
+/// `F^j g / j!`, `j < TAYLOR_TERMS`, one vector after the other.
+fn taylor_vectors(f: MatRef<'_, f64>, g: &[f64]) -> Vec<f64> {
+    let n = g.len();
+    let mut v = Vec::with_capacity(n * TAYLOR_TERMS);
+    v.extend_from_slice(g);
+    for j in 1..TAYLOR_TERMS {
+        for r in 0..n {
+            let mut s = 0.0;
+            for c in 0..n {
+                s += f[(r, c)] * v[(j - 1) * n + c];
+            }
+            v.push(s / j as f64);
+        }
+    }
+    v
+}
+
+fn one_norm(a: MatRef<'_, f64>) -> f64 {
+    (0..a.ncols())
+        .map(|c| (0..a.nrows()).map(|r| a[(r, c)].abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// `q = W ∫₀^Δ φ(s) φ(s)ᵀ ds`, `φ(s) = e^{Fs} g`, by 8-point Gauss–Legendre (exact for
+/// polynomials of degree 15; with `‖FΔ‖₁ ≤ 1/4` every entry's series converges faster than
+/// `4^{−k}`, so the rule's error is far below the unit round-off of that entry) and `φ` from its
+/// Taylor series ([`taylor_vectors`]). Every entry is a sum of products of accurately computed
+/// values, so even entries of size `Δ⁵ W` keep their relative accuracy, which the difference
+/// `P − e^{FΔ} P e^{FᵀΔ}` cannot (it carries an absolute error of `ε ‖P‖`).
+fn noise_by_quadrature(powers: &[f64], w: f64, delta: f64) -> Mat<f64> {
+    const X: [f64; 4] = [
+        0.183_434_642_495_649_8,
+        0.525_532_409_916_329,
+        0.796_666_477_413_626_7,
+        0.960_289_856_497_536_3,
+    ];
+    const WT: [f64; 4] = [
+        0.362_683_783_378_362,
+        0.313_706_645_877_887_3,
+        0.222_381_034_453_374_5,
+        0.101_228_536_290_376_3,
+    ];
+    let n = powers.len() / TAYLOR_TERMS;
+    let mut q = Mat::<f64>::zeros(n, n);
+    let mut phi = vec![0.0; n];
+    for (&x, &wt) in X.iter().zip(&WT) {
+        for sign in [-1.0, 1.0] {
+            let s = 0.5 * delta * (1.0 + sign * x);
+            phi.fill(0.0);
+            let mut sj = 1.0;
+            for j in 0..TAYLOR_TERMS {
+                for r in 0..n {
+                    phi[r] += sj * powers[j * n + r];
+                }
+                sj *= s;
+            }
+            let weight = 0.5 * delta * wt * w;
+            for c in 0..n {
+                for r in 0..n {
+                    q[(r, c)] += weight * phi[r] * phi[c];
+                }
+            }
+        }
+    }
+    q
+}
+
 fn chol_psd(a: MatRef<'_, f64>) -> Vec<f64> {
     // Cholesky of a symmetric PSD matrix, zero columns where the pivot vanishes.
     let n = a.nrows();
@@ -259,6 +334,7 @@ impl ProfileMonteCarlo {
         // checked in order, so the error reported is the first one whatever the thread count.
         let mut trans = vec![0.0; total * 2 * nn];
         let f = filter.f();
+        let powers = taylor_vectors(f, filter.g());
         let status: Vec<Result<()>> = trans
             .par_chunks_mut(2 * nn)
             .enumerate()
@@ -275,19 +351,28 @@ impl ProfileMonteCarlo {
                     }
                 }
                 let e = expm(fd.as_ref())?;
-                let ep = mat_mul(e.as_ref(), pf.as_ref());
-                let epe = mat_mul(ep.as_ref(), e.transpose());
-                let mut q = pf.clone();
-                for c in 0..nf {
-                    for r in 0..nf {
-                        q[(r, c)] -= epe[(r, c)];
+                let q = if one_norm(fd.as_ref()) <= QUADRATURE_NORM {
+                    // Short gap: P − e^{FΔ} P e^{FᵀΔ} would cancel (its entries in the
+                    // directions of the filter's slow states are far below ε‖P‖, and the
+                    // Cholesky of the nearly singular result then loses the whole noise); the
+                    // integral itself has no cancellation.
+                    noise_by_quadrature(&powers, filter.intensity(), delta)
+                } else {
+                    let ep = mat_mul(e.as_ref(), pf.as_ref());
+                    let epe = mat_mul(ep.as_ref(), e.transpose());
+                    let mut q = pf.clone();
+                    for c in 0..nf {
+                        for r in 0..nf {
+                            q[(r, c)] -= epe[(r, c)];
+                        }
                     }
-                }
-                for c in 0..nf {
-                    for r in 0..nf {
-                        q[(r, c)] = 0.5 * (q[(r, c)] + q[(c, r)]);
+                    for c in 0..nf {
+                        for r in 0..nf {
+                            q[(r, c)] = 0.5 * (q[(r, c)] + q[(c, r)]);
+                        }
                     }
-                }
+                    q
+                };
                 let l = chol_psd(q.as_ref());
                 for c in 0..nf {
                     for r in 0..nf {
@@ -475,6 +560,76 @@ fn mat_mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A gap's transition must keep the profile stationary, `E P Eᵀ + L Lᵀ = P`, to round-off
+    /// of every entry's scale — also for gaps far shorter than the filter's correlation
+    /// lengths, where `P − E P Eᵀ` cancels (the ORE B176 cross-level filter: its Cholesky lost
+    /// up to 10⁻⁵ of `P` per millimetre gap, and the Monte Carlo profile's σ drifted by 13 %).
+    #[test]
+    fn short_gaps_keep_the_profile_stationary() {
+        use crate::excitation::{IrregularityLevel, OreB176Rails, Sidedness, ToShapingFilter};
+        let filter = OreB176Rails::cross_level(IrregularityLevel::High, Sidedness::TwoSided)
+            .to_shaping_filter()
+            .unwrap();
+        let (f, nf) = (filter.f(), filter.order());
+        let p = filter.stationary_covariance().unwrap();
+        let powers = taylor_vectors(f, filter.g());
+        for delta in [1e-6, 1e-4, 5e-3, 0.02, 0.1] {
+            let fd = Mat::<f64>::from_fn(nf, nf, |r, c| f[(r, c)] * delta);
+            assert!(one_norm(fd.as_ref()) <= QUADRATURE_NORM);
+            let e = expm(fd.as_ref()).unwrap();
+            let q = noise_by_quadrature(&powers, filter.intensity(), delta);
+            let l = chol_psd(q.as_ref());
+            let epe = mat_mul(mat_mul(e.as_ref(), p.as_ref()).as_ref(), e.transpose());
+            for c in 0..nf {
+                for r in 0..nf {
+                    let ll: f64 = (0..nf).map(|k| l[r + k * nf] * l[c + k * nf]).sum();
+                    let scale = (p[(r, r)] * p[(c, c)]).sqrt();
+                    let res = (epe[(r, c)] + ll - p[(r, c)]).abs() / scale;
+                    assert!(res < 1e-12, "Δ = {delta}: ({r}, {c}) {res:e}");
+                    // L Lᵀ reproduces the quadrature's q entry by entry where no pivot falls
+                    // below chol_psd's 10⁻¹⁴ of the largest (q₁₁/q₃₃ ~ Δ⁴ for this filter).
+                    if delta >= 1e-3 {
+                        let sq = (q[(r, r)] * q[(c, c)]).sqrt();
+                        assert!(
+                            (ll - q[(r, c)]).abs() <= 1e-9 * sq,
+                            "Δ = {delta}: ({r}, {c})"
+                        );
+                    }
+                }
+            }
+            // Where the difference cancels least, both agree to its accuracy.
+            if delta == 0.1 {
+                for c in 0..nf {
+                    for r in 0..nf {
+                        let d = p[(r, c)] - epe[(r, c)];
+                        let scale = (q[(r, r)] * q[(c, c)]).sqrt();
+                        assert!(
+                            (d - q[(r, c)]).abs() < 1e-4 * scale,
+                            "Δ = {delta}: {d} {}",
+                            q[(r, c)]
+                        );
+                    }
+                }
+            }
+            // For short gaps the leading Taylor term is known in closed form (companion form,
+            // `g = e_N`): `q_ij ≈ W Δ^{k} / ((N−i)! (N−j)! k)`, `k = 2N − i − j + 1` (1-based),
+            // with a relative correction of order `‖F‖ Δ`.
+            if delta <= 1e-4 {
+                let fact = |k: usize| (1..=k).map(|x| x as f64).product::<f64>();
+                for c in 0..nf {
+                    for r in 0..nf {
+                        let (i, j) = (r + 1, c + 1);
+                        let k = 2 * nf - i - j + 1;
+                        let lead = filter.intensity() * delta.powi(k as i32)
+                            / (fact(nf - i) * fact(nf - j) * k as f64);
+                        let rel = (q[(r, c)] / lead - 1.0).abs();
+                        assert!(rel < 10.0 * delta, "Δ = {delta}: ({r}, {c}) {rel:e}");
+                    }
+                }
+            }
+        }
+    }
     use crate::excitation::{IrregularityLevel, OreB176, SinusoidalSpeed};
     use crate::monte_carlo::rng::{Xoshiro256pp, Ziggurat};
     use crate::vehicles::RailVehicle;

@@ -391,6 +391,12 @@ fn mixing_and_vehicle_parameters_are_checked() {
     assert!(new(ok.clone(), &[0.0, 5.0, 2.0]).is_err());
     assert!(new(ok.clone(), &[0.0, 2.0, 2.0]).is_err());
     let input = new(ok, &[0.0, 2.0]).unwrap();
+    // Before the rear axle reaches the start of the track.
+    let input = input.starting_at(2.0).unwrap();
+    assert!(matches!(
+        input.clone().starting_at(1.5),
+        Err(Error::OutOfRange { .. })
+    ));
     let e = Mat::<f64>::zeros(3, 8);
     let rows = Mat::<f64>::zeros(1, 11);
     assert!(matches!(
@@ -473,4 +479,52 @@ fn two_rail_run_meets_1e6_at_the_default_steps() {
     }
     eprintln!("two rails, default steps over 0–{t_end} s: worst relative error {worst:.2e}");
     assert!(worst < 1e-6, "{worst}");
+}
+
+/// The realized profiles themselves have their spectrum's σ at every axle and time, at the
+/// paper's variable speed: before the short gaps' noise was integrated without cancellation,
+/// the cross-level profile's σ was off by 13 % (rear axle, t = 5.5 s) whatever the number of
+/// paths.
+#[test]
+fn monte_carlo_profiles_keep_their_variance_at_variable_speed() {
+    let (level, cross) = track();
+    let offsets = [0.0, 2.5, 17.5, 20.0];
+    let speed = SinusoidalSpeed::paper();
+    // A one-state structure; the outputs read the inputs u_j directly.
+    let a = faer::mat![[-1.0]];
+    let e = Mat::<f64>::zeros(1, 8);
+    let mut c = Mat::<f64>::zeros(4, 9);
+    for j in 0..4 {
+        c[(j, 1 + j)] = 1.0;
+    }
+    let paths = 2000;
+    for (name, filter) in [
+        ("level", level.to_shaping_filter().unwrap()),
+        ("cross-level", cross.to_shaping_filter().unwrap()),
+    ] {
+        let sigma = filter.stationary_variance().unwrap().sqrt();
+        let h = 1e-3;
+        let mc = ProfileMonteCarlo::new(
+            &filter,
+            &speed,
+            &offsets,
+            a.as_ref(),
+            e.as_ref(),
+            c.as_ref(),
+            h,
+            20_000,
+            500,
+        )
+        .unwrap();
+        let run = mc.run(paths, 3).unwrap();
+        let se = 1.0 / (2.0 * (paths as f64 - 1.0)).sqrt();
+        let mut worst = 0.0f64;
+        for i in 0..run.times().len() {
+            for j in 0..4 {
+                worst = worst.max((run.std(i, j) / sigma - 1.0).abs() / se);
+            }
+        }
+        eprintln!("{name}: worst |σ_MC/σ − 1| = {worst:.2} standard errors");
+        assert!(worst < 4.5, "{name}: {worst}");
+    }
 }
