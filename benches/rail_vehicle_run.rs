@@ -11,7 +11,6 @@
 //! with a filter.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use faer::Mat;
 use randvib::covariance::{
     AdaptiveOptions, CascadeExponential, CrankNicolson, StartUp, SubSteps, propagate,
     propagate_adaptive,
@@ -125,13 +124,7 @@ fn bench(c: &mut Criterion) {
         })
     });
     let s = vehicle.structure();
-    let rows = vehicle.catalogue();
-    let mut cm = Mat::<f64>::zeros(rows.len(), rows[0].1.len());
-    for (i, (_, r)) in rows.iter().enumerate() {
-        for (j, &x) in r.iter().enumerate() {
-            cm[(i, j)] = x;
-        }
-    }
+    let cm = m.catalogue_rows();
     let mc = ProfileMonteCarlo::new(
         m.input().filter(),
         &SinusoidalSpeed::paper(),

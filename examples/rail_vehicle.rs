@@ -165,16 +165,6 @@ type ProfilePart = (ShapingFilter, Mat<f64>, Mat<f64>);
 /// A plot panel: title, axis label, output indices.
 type Group = (&'static str, &'static str, Vec<usize>);
 
-fn rows_matrix(rows: &[(String, Vec<f64>)]) -> Mat<f64> {
-    let mut c = Mat::<f64>::zeros(rows.len(), rows[0].1.len());
-    for (i, (_, r)) in rows.iter().enumerate() {
-        for (j, &x) in r.iter().enumerate() {
-            c[(i, j)] = x;
-        }
-    }
-    c
-}
-
 fn print_delays(what: &str, acc: &DelayAccuracy) {
     println!(
         "delays ({what}): [{}/{}] sections {:?}, {} delay states; cross-covariance error {:.2e} (u), {:.2e} (slope)",
@@ -205,7 +195,7 @@ fn run(o: &Options) -> Result<(), Box<dyn std::error::Error>> {
             print_delays(what, acc);
         }
         let s = vehicle.structure();
-        let c = rows_matrix(vehicle.catalogue());
+        let c = model.catalogue_rows();
         let mut parts = Vec::new();
         for (k, p) in model.input().profiles().iter().enumerate() {
             let (e, ck) = model
@@ -241,7 +231,7 @@ fn run(o: &Options) -> Result<(), Box<dyn std::error::Error>> {
         let parts = vec![(
             model.input().filter().clone(),
             s.e().to_owned(),
-            rows_matrix(vehicle.catalogue()),
+            model.catalogue_rows(),
         )];
         let groups: Vec<Group> = vec![
             ("car-body acceleration", "σ (m/s²)", vec![0, 1, 2]),

@@ -139,13 +139,7 @@ fn rail_vehicle_variable_speed_matches_profile_monte_carlo() {
     .unwrap();
     // Monte Carlo on realized profiles.
     let s = vehicle.structure();
-    let rows = vehicle.catalogue();
-    let mut c = Mat::<f64>::zeros(rows.len(), rows[0].1.len());
-    for (i, (_, r)) in rows.iter().enumerate() {
-        for (j, &x) in r.iter().enumerate() {
-            c[(i, j)] = x;
-        }
-    }
+    let c = model.catalogue_rows();
     let filter = model.input().filter().clone();
     let mc = ProfileMonteCarlo::new(
         &filter,

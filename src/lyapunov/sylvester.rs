@@ -125,6 +125,13 @@ impl Sylvester {
         self.sb
             .set_scaled(&self.tb_base, &self.wrb_base, &self.wib_base, r);
         let norms = frobenius(self.sa.t_slice()) + frobenius(self.sb.t_slice());
+        self.finish_factor(norms)
+    }
+
+    /// The last part of a factorization, on the Schur forms in place: the separation of the
+    /// spectra (`norms` the Frobenius norms of the normalized `A` and `B`), the pivot floor,
+    /// the factored flag.
+    fn finish_factor(&mut self, norms: f64) -> Result<()> {
         check_pairs(
             WHAT_SYL,
             (self.sa.wr_slice(), self.sa.wi_slice()),
@@ -174,20 +181,9 @@ impl Sylvester {
         let norms = frobenius(self.sa.t_slice()) + frobenius(self.sb.t_slice());
         self.sa.compute_loaded(true)?;
         self.sb.compute_loaded(true)?;
-        check_pairs(
-            WHAT_SYL,
-            (self.sa.wr_slice(), self.sa.wi_slice()),
-            (self.sb.wr_slice(), self.sb.wi_slice()),
-            norms,
-            false,
-            alpha,
-        )?;
         self.nba = block_starts(self.sa.t_slice(), m, &mut self.ba);
         self.nbb = block_starts(self.sb.t_slice(), n, &mut self.bb);
-        let big = max_abs(self.sa.t_slice()).max(max_abs(self.sb.t_slice()));
-        self.smin = (f64::EPSILON * big).max(f64::MIN_POSITIVE);
-        self.factored = true;
-        Ok(())
+        self.finish_factor(norms)
     }
 
     /// Solves `A X + X B + C = 0` for the factored `A`, `B`, writing `X` into `x` (the

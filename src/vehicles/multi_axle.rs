@@ -136,6 +136,15 @@ impl<P: SpeedProfile, I: ContactInput<Speed = P>> MultiAxleModel<P, I> {
         &self.catalogue
     }
 
+    /// The [`catalogue`](Self::catalogue) as one matrix, a row per output over `[x; u; u̇]`
+    /// (the output rows [`ProfileMonteCarlo`](crate::monte_carlo::ProfileMonteCarlo) and
+    /// [`MultiProfileInput::single_profile_structure`](crate::excitation::MultiProfileInput::single_profile_structure)
+    /// take).
+    pub fn catalogue_rows(&self) -> Mat<f64> {
+        let width = self.catalogue.first().map_or(0, |(_, r)| r.len());
+        Mat::from_fn(self.catalogue.len(), width, |i, j| self.catalogue[i].1[j])
+    }
+
     /// The series system `[x; z]`.
     pub fn series(&self) -> &Series<I, RigidModel> {
         &self.series

@@ -212,13 +212,7 @@ fn two_rail_vehicle_variable_speed_matches_profile_monte_carlo() {
     )
     .unwrap();
     let s = vehicle.structure();
-    let rows = vehicle.catalogue();
-    let mut c = Mat::<f64>::zeros(rows.len(), rows[0].1.len());
-    for (i, (_, r)) in rows.iter().enumerate() {
-        for (j, &x) in r.iter().enumerate() {
-            c[(i, j)] = x;
-        }
-    }
+    let c = model.catalogue_rows();
     let offsets = vehicle.parameters().vertical.offsets();
     let paths = 1000;
     let mut runs = Vec::new();
