@@ -606,6 +606,42 @@ fn extremes_against_scipy_and_peak_factors() {
     assert!(vm.mean < st.mean);
 }
 
+/// The histories of body acceleration and of the bogie–body relative displacement of the
+/// paper's vehicle (model X, high irregularity) from rest over `[0, t_end]`:
+/// Crank–Nicolson at 1 ms, recorded every 10 ms, `q = 0.5`.
+fn vehicle_histories(t_end: f64) -> [Vec<ResponsePoint>; 2] {
+    use randvib::covariance::CrankNicolson;
+    use randvib::excitation::{IrregularityLevel, MovingInput};
+    use randvib::vehicles::paper_case;
+    let sys = paper_case(MovingInput::Exact, IrregularityLevel::High).unwrap();
+    let n = sys.state_dim();
+    let mut all = Mat::<f64>::zeros(sys.output_dim(), n);
+    sys.output_into(0.0, all.as_mut());
+    let mut c = Mat::<f64>::zeros(2, n);
+    for j in 0..n {
+        c[(0, j)] = all[(6, j)];
+    }
+    c[(1, 0)] = -1.0;
+    c[(1, 1)] = 1.0;
+    let mut out = [Vec::new(), Vec::new()];
+    let mut k = Mat::<f64>::zeros(n, n);
+    propagate(
+        &sys,
+        &mut CrankNicolson::new(&sys).unwrap(),
+        &TimeGrid::spanning(0.0, t_end, 1e-3).unwrap(),
+        k.as_mut(),
+        &Schedule::EverySteps(10),
+        |_i: usize, t: f64, k: randvib::faer::MatRef<'_, f64>| {
+            for (i, hist) in out.iter_mut().enumerate() {
+                let m = OutputRows::new(&sys, &c, i, t).unwrap().moments(k).unwrap();
+                hist.push(ResponsePoint::new(t, CrossingMoments::from_moments(&m), 0.5).unwrap());
+            }
+        },
+    )
+    .unwrap();
+    out
+}
+
 /// The adaptive Gauss–Kronrod rule of `max_abs_stats` against a dense composite rule of
 /// 1024 eight-point panels (8192 levels; the rule before had 2048): within
 /// `EXTREMES_QUADRATURE_TOLERANCE` on the mean and the standard deviation, for stationary
@@ -658,6 +694,12 @@ fn extremes_quadrature_against_the_dense_rule() {
         .collect();
     cases.push(("from rest".into(), rest));
     cases.push(("with a mean".into(), mean));
+    // The paper's vehicle from rest (the workload of benches/reference/icount_response.sh):
+    // its first records have σ_x down to 1 % of the final one and crossing rates ∝ 1/t, the
+    // structure of H(b) near b = 0 that the narrow points and the graded panels are for.
+    for (i, hist) in vehicle_histories(2.0).into_iter().enumerate() {
+        cases.push((format!("vehicle from rest, output {i}"), hist));
+    }
     for (name, hist) in &cases {
         for start in [Start::Rest, Start::Stationary] {
             let dense = max_abs_stats_panels(hist, start, 1024).unwrap();
@@ -676,6 +718,15 @@ fn extremes_quadrature_against_the_dense_rule() {
                     es <= EXTREMES_QUADRATURE_TOLERANCE,
                     "{name} {start:?} {method:?}: std {es:e}"
                 );
+                // The vehicle's quadrature is far more accurate than the tolerance (1e-12 to
+                // 1e-14 measured): leaving out the narrow points' exact hazards costs
+                // 1e-6 and more, which this catches.
+                if name.starts_with("vehicle") {
+                    assert!(
+                        em.max(es) <= 1e-10,
+                        "{name} {start:?} {method:?}: {em:e} {es:e}"
+                    );
+                }
             }
         }
     }

@@ -4,7 +4,7 @@
 use super::first_passage::{
     Barrier, Method, ResponsePoint, Start, final_survival, validate_history,
 };
-use super::hazard_levels::{HazardLevels, PointHazard, tails};
+use super::hazard_levels::{HazardLevels, point_hazards, tails};
 use super::spectral::SpectralMoments;
 use crate::check;
 use crate::error::{Error, Result};
@@ -93,13 +93,15 @@ const GK_MAX_DEPTH: u32 = 14;
 /// a tenth of [`EXTREMES_QUADRATURE_TOLERANCE`]). The quadrature's levels do not each cost a
 /// pass over the history: `1 − F(b) = 1 − L₀(b) e^{−H(b)}` is taken from a piecewise
 /// Chebyshev interpolant of `log H(b)` in `b` built from exact passes at 16 levels a panel,
-/// panels bisected until the estimated interpolation error of `1 − F` is below `10⁻⁹` (see
-/// `response/hazard_levels.rs`; a panel the estimate never accepts is evaluated exactly).
-/// Each exact pass serves both methods, with the level-independent parts of the hazard
-/// computed once per point, and it stops once both integrated hazards exceed 40 (`1 − F` is
-/// then 1 to double precision). A stationary history needs about 80–100 passes, one that
-/// builds up from rest (crossing rates `∝ 1/t` at its start, features of `H` at every scale
-/// near `b = 0`) or whose mean sweeps through the levels a few hundred, against about 500
+/// panels (starting graded toward `b = 0`) bisected until the estimated interpolation error
+/// of `1 − F` is below `10⁻⁹` (see `response/hazard_levels.rs`; a panel the estimate never
+/// accepts is evaluated exactly). The few points of a build-up whose `σ_x` is below a quarter
+/// of the largest (crossing rates `∝ 1/t`, features of `H` narrower than any panel near
+/// `b = 0`) are not interpolated: their hazards are added exactly at every level. Each exact
+/// pass serves both methods, with the level-independent parts of the hazard computed once
+/// per point, and it stops once both integrated hazards exceed 40 (`1 − F` is then 1 to
+/// double precision). A stationary history or one that builds up from rest needs about
+/// 64–100 passes, one whose mean sweeps through the levels about 180, against about 500
 /// levels of the quadrature.
 ///
 /// # Errors
@@ -159,7 +161,7 @@ fn stats_with(
     if scale == 0.0 {
         return Ok([zero; 2]);
     }
-    let points: Vec<PointHazard> = history.iter().map(PointHazard::new).collect();
+    let points = point_hazards(history);
     let first = &history[0];
     let tail = |b: f64| tails(&points, first, b, start);
     let mut upper = 4.0 * scale;

@@ -20,6 +20,23 @@
 //!   `U/64` panel (a history from rest has structure near `b = 0` at every scale: its
 //!   first points' small `σ_x` and crossing rates `∝ 1/t`).
 //!
+//! Two things keep the number of exact passes down where a history builds up from rest (its
+//! first records have a tiny `σ_x` and crossing rates `∝ 1/t`, which give `H(b)` features of
+//! width `σ_x(tᵢ)` near `b = 0`, far narrower than any panel):
+//!
+//! - the **narrow points** — those with `0 < σ_x < σ_max/4` ([`NARROW_FRACTION`], at most
+//!   [`MAX_NARROW`] of them, the smallest `σ_x` first) — are left out of the interpolated
+//!   `H`: their hazards are added exactly at every level the quadrature asks for
+//!   (`1 − F = 1 − L₀ e^{−(H_broad + H_narrow)}`), so that what is interpolated is smooth on
+//!   the scale of `σ_max/4`; the sensitivity `L₀ H_broad e^{−H}` is at most
+//!   `H_broad e^{−H_broad}`, so the acceptance test above holds as it stands;
+//! - the panels start **graded toward `b = 0`** (`[0, U/8]`, `[U/8, U/4]`, `[U/4, U/2]`,
+//!   `[U/2, U]`, [`START_GRADING`]), where bisecting from `[0, U]` used to spend three refused
+//!   panels (48 passes) before reaching the same grid.
+//!
+//! The paper's vehicle from rest (`benches/reference/icount_response.sh`) then needs 4 and 5
+//! panels for its two outputs instead of 9 and 19.
+//!
 //! A panel not accepted for both methods is bisected; one still refused after
 //! [`MAX_DEPTH`] bisections is evaluated exactly at every level the quadrature asks for (no
 //! interpolation there). The Vanmarcke hazard is infinite for `b ≤ max |m(t)|` (the
@@ -34,7 +51,8 @@ use super::special::{norm_cdf, norm_pdf};
 /// precomputed (the same arithmetic as [`hazard`](super::hazard) otherwise).
 #[derive(Clone, Copy)]
 pub(super) struct PointHazard {
-    t: f64,
+    /// The trapezoidal weight of the point in `∫ h dt` over the history.
+    w: f64,
     mean: f64,
     mean_rate: f64,
     sigma_x: f64,
@@ -46,11 +64,32 @@ pub(super) struct PointHazard {
     cq: f64,
 }
 
+/// The points of a history with their trapezoidal weights `(t_{i+1} − t_{i−1})/2` (half
+/// steps at the ends), so that `Σ wᵢ h(b, tᵢ)` is the trapezoidal `∫ h(b, t) dt`.
+pub(super) fn point_hazards(history: &[ResponsePoint]) -> Vec<PointHazard> {
+    let n = history.len();
+    (0..n)
+        .map(|i| {
+            let before = if i > 0 {
+                history[i].t - history[i - 1].t
+            } else {
+                0.0
+            };
+            let after = if i + 1 < n {
+                history[i + 1].t - history[i].t
+            } else {
+                0.0
+            };
+            PointHazard::new(&history[i], 0.5 * (before + after))
+        })
+        .collect()
+}
+
 impl PointHazard {
-    pub(super) fn new(p: &ResponsePoint) -> Self {
+    fn new(p: &ResponsePoint, w: f64) -> Self {
         let m = &p.moments;
         Self {
-            t: p.t,
+            w,
             mean: m.mean,
             mean_rate: m.mean_rate,
             sigma_x: m.sigma_x,
@@ -114,18 +153,13 @@ const HAZARD_SATURATED: f64 = 40.0;
 /// (the values returned are then lower bounds, and the flag is set).
 fn integrated(points: &[PointHazard], b: f64, stop: bool) -> ([f64; 2], bool) {
     let mut integral = [0.0f64; 2];
-    let mut prev = points[0].hazards(b);
-    let mut t_prev = points[0].t;
-    for p in &points[1..] {
+    for p in points {
         let h = p.hazards(b);
-        let dt = p.t - t_prev;
-        integral[0] += 0.5 * (prev[0] + h[0]) * dt;
-        integral[1] += 0.5 * (prev[1] + h[1]) * dt;
+        integral[0] += p.w * h[0];
+        integral[1] += p.w * h[1];
         if stop && integral[0] > HAZARD_SATURATED && integral[1] > HAZARD_SATURATED {
             return (integral, true);
         }
-        prev = h;
-        t_prev = p.t;
     }
     (integral, false)
 }
@@ -158,6 +192,10 @@ pub(super) const NODES: usize = 16;
 /// module notes); far below the quadrature's own tolerance.
 pub(crate) const INTERPOLATION_TOLERANCE: f64 = 1e-9;
 
+/// The panels the bisection starts from: `[U/2, U]`, `[U/4, U/2]`, … , `[0, U/2^{k−1}]`
+/// for `k` = this (graded toward `b = 0`, where the structure of `H` is).
+const START_GRADING: u32 = 4;
+
 /// Deepest bisection of a panel before it is evaluated exactly.
 pub(super) const MAX_DEPTH: u32 = 12;
 
@@ -183,6 +221,8 @@ struct Panel {
 /// The interpolant over `[0, U]`.
 pub(super) struct HazardLevels<'a> {
     points: &'a [PointHazard],
+    /// The narrow points, whose hazards are added exactly at every level.
+    narrow: Vec<PointHazard>,
     first: &'a ResponsePoint,
     start: Start,
     panels: Vec<Panel>,
@@ -276,6 +316,42 @@ fn classify(basis: &Basis, h: &[f64; NODES], offset: &[f64; NODES], allowed: f64
     (delta * sensitivity(lo, hi) <= allowed).then_some(Piece::Chebyshev(a))
 }
 
+/// A point is narrow when its `σ_x` is below this fraction of the history's largest.
+const NARROW_FRACTION: f64 = 0.25;
+
+/// At most this many narrow points (the smallest `σ_x` first).
+const MAX_NARROW: usize = 24;
+
+/// The points of the history split into the narrow ones (`0 < σ_x < σ_max/4`, at most
+/// [`MAX_NARROW`] of the smallest `σ_x`) and the rest; points with `σ_x = 0` (hazard 0) are
+/// dropped.
+fn partition(points: &[PointHazard]) -> (Vec<PointHazard>, Vec<PointHazard>) {
+    let sigma_max = points.iter().map(|p| p.sigma_x).fold(0.0f64, f64::max);
+    let cut = NARROW_FRACTION * sigma_max;
+    let mut small: Vec<(f64, usize)> = points
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.sigma_x > 0.0 && p.sigma_x < cut)
+        .map(|(i, p)| (p.sigma_x, i))
+        .collect();
+    small.sort_by(|x, y| x.0.total_cmp(&y.0));
+    small.truncate(MAX_NARROW);
+    let mut is_narrow = vec![false; points.len()];
+    for &(_, i) in &small {
+        is_narrow[i] = true;
+    }
+    let mut narrow = Vec::with_capacity(small.len());
+    let mut broad = Vec::with_capacity(points.len() - small.len());
+    for (p, &n) in points.iter().zip(&is_narrow) {
+        if n {
+            narrow.push(*p);
+        } else if p.sigma_x > 0.0 {
+            broad.push(*p);
+        }
+    }
+    (narrow, broad)
+}
+
 impl<'a> HazardLevels<'a> {
     /// Builds the interpolant over `[0, upper]`; `split` (Vanmarcke's `max |m|`) is a panel
     /// boundary when it lies inside.
@@ -287,18 +363,27 @@ impl<'a> HazardLevels<'a> {
         split: f64,
     ) -> Self {
         let basis = Basis::new();
+        let (narrow, broad) = partition(points);
         let split = if split > 0.0 && split < upper {
             split
         } else {
             0.0
         };
-        let mut todo: Vec<(f64, f64, u32)> = Vec::new();
+        let mut bounds: Vec<f64> = (0..START_GRADING)
+            .map(|k| upper / f64::from(1u32 << k))
+            .collect();
+        bounds.push(0.0);
         if split > 0.0 {
-            todo.push((split, upper, 0));
-            todo.push((0.0, split, 0));
-        } else {
-            todo.push((0.0, upper, 0));
+            bounds.push(split);
         }
+        bounds.sort_by(f64::total_cmp);
+        bounds.dedup();
+        // In decreasing order on the stack: the panels are taken from b = 0 upwards.
+        let mut todo: Vec<(f64, f64, u32)> = bounds
+            .windows(2)
+            .rev()
+            .map(|w| (w[0], w[1], (upper / (w[1] - w[0])).log2().floor() as u32))
+            .collect();
         let mut panels = Vec::new();
         let mut passes = 0;
         while let Some((a, c, depth)) = todo.pop() {
@@ -307,7 +392,7 @@ impl<'a> HazardLevels<'a> {
             let mut h = [[0.0; NODES]; 2];
             let mut stopped = [false; NODES];
             for k in 0..NODES {
-                let (v, s) = integrated(points, nodes[k], true);
+                let (v, s) = integrated(&broad, nodes[k], true);
                 h[0][k] = v[0];
                 h[1][k] = v[1];
                 stopped[k] = s;
@@ -320,7 +405,7 @@ impl<'a> HazardLevels<'a> {
                 // are to be interpolated.
                 for k in 0..NODES {
                     if stopped[k] {
-                        let (v, _) = integrated(points, nodes[k], false);
+                        let (v, _) = integrated(&broad, nodes[k], false);
                         h[0][k] = v[0];
                         h[1][k] = v[1];
                         passes += 1;
@@ -349,6 +434,7 @@ impl<'a> HazardLevels<'a> {
         panels.sort_by(|p, q| p.a.total_cmp(&q.a));
         Self {
             points,
+            narrow,
             first,
             start,
             panels,
@@ -369,16 +455,17 @@ impl<'a> HazardLevels<'a> {
         };
         let x = ((2.0 * b - panel.a - panel.c) / (panel.c - panel.a)).clamp(-1.0, 1.0);
         let l0 = start_both(self.first, b, self.start);
+        let (narrow, _) = integrated(&self.narrow, b, false);
         [0, 1].map(|m| match pieces[m] {
             Piece::Saturated => 1.0,
-            Piece::Negligible => 1.0 - l0[m],
+            Piece::Negligible => 1.0 - l0[m] * (-narrow[m]).exp(),
             Piece::Chebyshev(a) => {
                 let offset = if m == 1 {
                     vanmarcke_offset(b, self.split)
                 } else {
                     0.0
                 };
-                1.0 - l0[m] * (-(clenshaw(&a, x) - offset).exp()).exp()
+                1.0 - l0[m] * (-((clenshaw(&a, x) - offset).exp() + narrow[m])).exp()
             }
         })
     }
@@ -440,7 +527,7 @@ mod tests {
             ("build-up", history(true, 0.0)),
             ("with a mean", history(true, 1.5)),
         ] {
-            let points: Vec<PointHazard> = hist.iter().map(PointHazard::new).collect();
+            let points = point_hazards(&hist);
             let split = hist
                 .iter()
                 .map(|p| p.moments.mean.abs())
@@ -458,15 +545,17 @@ mod tests {
                     }
                 }
                 eprintln!(
-                    "{name} {start:?}: worst {worst:.1e}, {} passes, {} exact panels",
+                    "{name} {start:?}: worst {worst:.1e}, {} passes, {} exact panels, {} narrow points",
                     levels.passes,
-                    levels.exact_panels()
+                    levels.exact_panels(),
+                    levels.narrow.len()
                 );
                 assert!(
                     worst <= 64.0 * INTERPOLATION_TOLERANCE,
                     "{name} {start:?}: {worst:e}"
                 );
-                assert!(levels.passes < 1000, "{name}: {} passes", levels.passes);
+                // 73, 73 and 176 measured (the build-up with 3 narrow points).
+                assert!(levels.passes <= 200, "{name}: {} passes", levels.passes);
             }
         }
     }
