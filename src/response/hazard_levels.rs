@@ -45,7 +45,7 @@
 //! quadrature; the tests compare with a dense exact rule.
 
 use super::first_passage::{Barrier, Method, ResponsePoint, Start, start_probability};
-use super::special::{norm_cdf, norm_pdf};
+use super::special::norm_pdf_cdf;
 
 /// The hazards of one history point with everything that does not depend on the level `b`
 /// precomputed (the same arithmetic as [`hazard`](super::hazard) otherwise).
@@ -104,20 +104,23 @@ impl PointHazard {
         }
     }
 
-    /// `ν⁺` of level `b` for mean `m` and mean rate `md` (as `crossing::rate`).
+    /// `ν⁺` of level `b` for mean `m` and mean rate `md` (as `crossing::rate`, with `φ(η)` and
+    /// `Φ(η)` sharing one exponential), and `e^{−u²/2}`, `u = (b − m)/σ_x`.
     #[inline]
-    fn rate(&self, b: f64, m: f64, md: f64) -> f64 {
+    fn rate(&self, b: f64, m: f64, md: f64) -> (f64, f64) {
         let u = (b - m) / self.sigma_x;
         let mu = md + self.k * u;
-        let front = norm_pdf(u) / self.sigma_x;
+        let gauss = (-0.5 * u * u).exp();
+        let front = gauss / (2.0 * std::f64::consts::PI).sqrt() / self.sigma_x;
         if front == 0.0 {
-            return 0.0;
+            return (0.0, gauss);
         }
         if self.s == 0.0 {
-            return front * mu.max(0.0);
+            return (front * mu.max(0.0), gauss);
         }
         let eta = mu / self.s;
-        (front * (self.s * norm_pdf(eta) + mu * norm_cdf(eta))).max(0.0)
+        let (pdf, cdf) = norm_pdf_cdf(eta);
+        ((front * (self.s * pdf + mu * cdf)).max(0.0), gauss)
     }
 
     /// The double-barrier hazards `[Poisson, Vanmarcke]` of level `b`.
@@ -126,11 +129,17 @@ impl PointHazard {
         if self.sigma_x == 0.0 {
             return [0.0; 2];
         }
-        // A zero-mean point crosses ±b alike: ν(b) + ν(−b) = 2ν(b) exactly.
-        let nu = if self.mean == 0.0 && self.mean_rate == 0.0 {
-            2.0 * self.rate(b, 0.0, 0.0)
+        // A zero-mean point crosses ±b alike: ν(b) + ν(−b) = 2ν(b) exactly; its `r` is `u`,
+        // and `e^{−r²/2}` is the rate's Gaussian.
+        let (nu, gauss) = if self.mean == 0.0 && self.mean_rate == 0.0 {
+            let (nu, gauss) = self.rate(b, 0.0, 0.0);
+            (2.0 * nu, Some(gauss))
         } else {
-            self.rate(b, self.mean, self.mean_rate) + self.rate(b, -self.mean, -self.mean_rate)
+            (
+                self.rate(b, self.mean, self.mean_rate).0
+                    + self.rate(b, -self.mean, -self.mean_rate).0,
+                None,
+            )
         };
         let r = (b - self.mean.abs()) * self.inv_sigma;
         let v = if nu == 0.0 {
@@ -138,7 +147,13 @@ impl PointHazard {
         } else if r <= 0.0 {
             f64::INFINITY
         } else {
-            nu * (-(-self.cq * r).exp_m1()) / (-(-0.5 * r * r).exp_m1())
+            // 1 − e^{−r²/2}: from the Gaussian where it is at most e^{−1/2} (no
+            // cancellation beyond a factor 2.6), else by expm1.
+            let den = match gauss {
+                Some(g) if r >= 1.0 => 1.0 - g,
+                _ => -(-0.5 * r * r).exp_m1(),
+            };
+            nu * (-(-self.cq * r).exp_m1()) / den
         };
         [nu, v]
     }

@@ -19,11 +19,30 @@ pub(crate) fn norm_cdf(x: f64) -> f64 {
     }
 }
 
+/// `φ(x)` and `Φ(x)` sharing one exponential `e^{−x²/2}` (the density's is the one the
+/// series and the continued fraction of `erfc(−x/√2)` need): the values of [`norm_pdf`] and
+/// [`norm_cdf`] to within an ulp or two of the exponent's argument.
+pub(crate) fn norm_pdf_cdf(x: f64) -> (f64, f64) {
+    let e = (-0.5 * x * x).exp();
+    let pdf = e / (2.0 * PI).sqrt();
+    let cdf = if x.is_infinite() {
+        if x > 0.0 { 1.0 } else { 0.0 }
+    } else {
+        0.5 * erfc_with(-x / std::f64::consts::SQRT_2, e)
+    };
+    (pdf, cdf)
+}
+
 /// Complementary error function: the positive-term Maclaurin series of `erf` below 2.5,
 /// Lentz's continued fraction above (relative error near 1e-15 in both ranges).
 pub(crate) fn erfc(x: f64) -> f64 {
+    erfc_with(x, (-x * x).exp())
+}
+
+/// [`erfc`] with `e^{−x²}` given.
+fn erfc_with(x: f64, exp_minus_x2: f64) -> f64 {
     if x < 0.0 {
-        return 2.0 - erfc(-x);
+        return 2.0 - erfc_with(-x, exp_minus_x2);
     }
     if x < 2.5 {
         // erf(x) = 2/√π e^{-x²} Σ 2ⁿ x^{2n+1} / (1·3···(2n+1)); every term positive.
@@ -36,7 +55,7 @@ pub(crate) fn erfc(x: f64) -> f64 {
             term *= 2.0 * x2 / (2.0 * n + 1.0);
             sum += term;
         }
-        1.0 - 2.0 / PI.sqrt() * (-x2).exp() * sum
+        1.0 - 2.0 / PI.sqrt() * exp_minus_x2 * sum
     } else {
         // erfc(x) = e^{-x²}/√π · 1/(x + (1/2)/(x + 1/(x + (3/2)/(x + …)))), modified Lentz.
         let tiny = 1e-300;
@@ -56,7 +75,7 @@ pub(crate) fn erfc(x: f64) -> f64 {
                 break;
             }
         }
-        (-x * x).exp() / PI.sqrt() / f
+        exp_minus_x2 / PI.sqrt() / f
     }
 }
 
@@ -101,5 +120,26 @@ mod tests {
         assert!((gamma(2.5) - 1.329_340_388_179_137).abs() < 1e-14);
         assert!((gamma(4.0) - 6.0).abs() < 1e-13);
         assert!((gamma(0.3) - 2.991_568_987_687_591).abs() < 1e-13);
+    }
+
+    /// The shared exponential changes `φ` by at most a few ulps relative and `Φ` by at most
+    /// `10⁻¹⁵` absolute (the series of `erfc` below 2.5 subtracts, so an ulp of the
+    /// exponential is up to ~10⁻¹² relative of a small `Φ` there, in either version) or
+    /// `10⁻¹³` relative, in both tails and across the switch of `erfc` at 2.5.
+    #[test]
+    fn shared_exponential_matches() {
+        for i in -1200..=1200 {
+            let x = i as f64 * 0.01 + 0.003;
+            let (p, c) = norm_pdf_cdf(x);
+            let (p0, c0) = (norm_pdf(x), norm_cdf(x));
+            // An ulp of exp's argument x²/2 ≤ 72: 72ε relative at most.
+            assert!((p - p0).abs() <= 1e-13 * p0, "pdf {x}: {p} {p0}");
+            assert!(
+                (c - c0).abs() <= 1e-15 || (c - c0).abs() <= 1e-13 * c0,
+                "cdf {x}: {c} {c0}"
+            );
+        }
+        assert_eq!(norm_pdf_cdf(f64::INFINITY), (0.0, 1.0));
+        assert_eq!(norm_pdf_cdf(f64::NEG_INFINITY), (0.0, 0.0));
     }
 }
