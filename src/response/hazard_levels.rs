@@ -48,7 +48,9 @@ use super::first_passage::{Barrier, Method, ResponsePoint, Start, start_probabil
 use super::special::norm_pdf_cdf;
 
 /// The hazards of one history point with everything that does not depend on the level `b`
-/// precomputed (the same arithmetic as [`hazard`](super::hazard) otherwise).
+/// precomputed (the arithmetic of [`hazard`](super::hazard), except that `φ(η)` and `Φ(η)`
+/// share one exponential and a zero-mean point's `1 − e^{−r²/2}` reuses the rate's Gaussian
+/// for `r ≥ 1`: the same values to within a few ulps).
 #[derive(Clone, Copy)]
 pub(super) struct PointHazard {
     /// The trapezoidal weight of the point in `∫ h dt` over the history.
