@@ -45,12 +45,13 @@
 //! quadrature; the tests compare with a dense exact rule.
 
 use super::first_passage::{Barrier, Method, ResponsePoint, Start, start_probability};
-use super::special::norm_pdf_cdf;
+use super::special::crossing_factor;
 
 /// The hazards of one history point with everything that does not depend on the level `b`
-/// precomputed (the arithmetic of [`hazard`](super::hazard), except that `φ(η)` and `Φ(η)`
-/// share one exponential and a zero-mean point's `1 − e^{−r²/2}` reuses the rate's Gaussian
-/// for `r ≥ 1`: the same values to within a few ulps).
+/// precomputed (the arithmetic of [`hazard`](super::hazard), except that
+/// `s φ(η) + μ Φ(η)` is `s g(η)` from [`crossing_factor`] — a series for `|η| ≤ 1/4`, one
+/// shared exponential beyond — and a zero-mean point's `1 − e^{−r²/2}` reuses the rate's
+/// Gaussian for `r ≥ 1`: the same values to within a few ulps).
 #[derive(Clone, Copy)]
 pub(super) struct PointHazard {
     /// The trapezoidal weight of the point in `∫ h dt` over the history.
@@ -106,8 +107,9 @@ impl PointHazard {
         }
     }
 
-    /// `ν⁺` of level `b` for mean `m` and mean rate `md` (as `crossing::rate`, with `φ(η)` and
-    /// `Φ(η)` sharing one exponential), and `e^{−u²/2}`, `u = (b − m)/σ_x`.
+    /// `ν⁺` of level `b` for mean `m` and mean rate `md` (as `crossing::rate`, with
+    /// `s φ(η) + μ Φ(η) = s g(η)` from [`crossing_factor`]), and `e^{−u²/2}`,
+    /// `u = (b − m)/σ_x`.
     #[inline]
     fn rate(&self, b: f64, m: f64, md: f64) -> (f64, f64) {
         let u = (b - m) / self.sigma_x;
@@ -120,9 +122,10 @@ impl PointHazard {
         if self.s == 0.0 {
             return (front * mu.max(0.0), gauss);
         }
-        let eta = mu / self.s;
-        let (pdf, cdf) = norm_pdf_cdf(eta);
-        ((front * (self.s * pdf + mu * cdf)).max(0.0), gauss)
+        (
+            (front * self.s * crossing_factor(mu / self.s)).max(0.0),
+            gauss,
+        )
     }
 
     /// The double-barrier hazards `[Poisson, Vanmarcke]` of level `b`.

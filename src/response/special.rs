@@ -33,6 +33,37 @@ pub(crate) fn norm_pdf_cdf(x: f64) -> (f64, f64) {
     (pdf, cdf)
 }
 
+/// `g(η) = φ(η) + η Φ(η)`, the factor of the crossing rate `ν⁺ = φ(u)/σ_x · s g(μ/s)`
+/// (`s φ(η) + μ Φ(η) = s g(η)` for `η = μ/s`). For `|η| ≤ 1/4` by its Maclaurin series:
+/// `g'' = φ`, so `g = η/2 + φ(0) Σ_k c_k η^{2k}` with `c₀ = 1`,
+/// `c_k = (−1)^{k−1} (2k−3)!!/(2k)!`, alternating and decreasing there, truncated after
+/// `η^{16}` (the first omitted term is below `5·10⁻²¹` of `φ(0)`); beyond, from
+/// [`norm_pdf_cdf`]. A nearly stationary output has `ρ ≈ 0`, so `η = ρ u/√(1 − ρ²)` is
+/// small at every level: no exponential, no `erfc`.
+pub(crate) fn crossing_factor(eta: f64) -> f64 {
+    const C: [f64; 8] = [
+        0.5,
+        -1.0 / 24.0,
+        1.0 / 240.0,
+        -1.0 / 2688.0,
+        1.0 / 34560.0,
+        -1.0 / 506880.0,
+        1.0 / 8386560.0,
+        -1.0 / 154828800.0,
+    ];
+    if eta.abs() <= 0.25 {
+        let e2 = eta * eta;
+        let mut sum = 0.0;
+        for &c in C.iter().rev() {
+            sum = sum * e2 + c;
+        }
+        0.5 * eta + (1.0 + sum * e2) / (2.0 * PI).sqrt()
+    } else {
+        let (pdf, cdf) = norm_pdf_cdf(eta);
+        pdf + eta * cdf
+    }
+}
+
 /// Complementary error function: the positive-term Maclaurin series of `erf` below 2.5,
 /// Lentz's continued fraction above (relative error near 1e-15 in both ranges).
 pub(crate) fn erfc(x: f64) -> f64 {
@@ -141,5 +172,20 @@ mod tests {
         }
         assert_eq!(norm_pdf_cdf(f64::INFINITY), (0.0, 1.0));
         assert_eq!(norm_pdf_cdf(f64::NEG_INFINITY), (0.0, 0.0));
+    }
+
+    /// The series of `φ(η) + ηΦ(η)` against the closed form, on both sides of its switch at
+    /// `|η| = 1/4`, and check values (`φ(0)` at 0; `g(1) = φ(1) + Φ(1)` from the tables).
+    #[test]
+    fn crossing_factor_series() {
+        for i in -400..=400 {
+            let eta = i as f64 * 1e-3;
+            let g = crossing_factor(eta);
+            let g0 = norm_pdf(eta) + eta * norm_cdf(eta);
+            assert!((g - g0).abs() <= 4e-16 * g0, "{eta}: {g} {g0}");
+        }
+        assert!((crossing_factor(0.0) - 0.398_942_280_401_432_7).abs() < 1e-17);
+        let g1 = 0.241_970_724_519_143_37 + 0.841_344_746_068_542_9;
+        assert!((crossing_factor(1.0) - g1).abs() < 4e-16);
     }
 }
