@@ -19,11 +19,61 @@ pub(crate) fn norm_cdf(x: f64) -> f64 {
     }
 }
 
+/// `φ(x)` and `Φ(x)` sharing one exponential `e^{−x²/2}` (the density's is the one the
+/// series and the continued fraction of `erfc(−x/√2)` need): the values of [`norm_pdf`] and
+/// [`norm_cdf`] to within an ulp or two of the exponent's argument.
+pub(crate) fn norm_pdf_cdf(x: f64) -> (f64, f64) {
+    let e = (-0.5 * x * x).exp();
+    let pdf = e / (2.0 * PI).sqrt();
+    let cdf = if x.is_infinite() {
+        if x > 0.0 { 1.0 } else { 0.0 }
+    } else {
+        0.5 * erfc_with(-x / std::f64::consts::SQRT_2, e)
+    };
+    (pdf, cdf)
+}
+
+/// `g(η) = φ(η) + η Φ(η)`, the factor of the crossing rate `ν⁺ = φ(u)/σ_x · s g(μ/s)`
+/// (`s φ(η) + μ Φ(η) = s g(η)` for `η = μ/s`). For `|η| ≤ 1/4` by its Maclaurin series:
+/// `g'' = φ`, so `g = η/2 + φ(0) Σ_k c_k η^{2k}` with `c₀ = 1`,
+/// `c_k = (−1)^{k−1} (2k−3)!!/(2k)!`, alternating and decreasing there, truncated after
+/// `η^{16}` (the first omitted term is below `5·10⁻²¹` of `φ(0)`); beyond, from
+/// [`norm_pdf_cdf`]. A nearly stationary output has `ρ ≈ 0`, so `η = ρ u/√(1 − ρ²)` is
+/// small at every level: no exponential, no `erfc`.
+pub(crate) fn crossing_factor(eta: f64) -> f64 {
+    const C: [f64; 8] = [
+        0.5,
+        -1.0 / 24.0,
+        1.0 / 240.0,
+        -1.0 / 2688.0,
+        1.0 / 34560.0,
+        -1.0 / 506880.0,
+        1.0 / 8386560.0,
+        -1.0 / 154828800.0,
+    ];
+    if eta.abs() <= 0.25 {
+        let e2 = eta * eta;
+        let mut sum = 0.0;
+        for &c in C.iter().rev() {
+            sum = sum * e2 + c;
+        }
+        0.5 * eta + (1.0 + sum * e2) / (2.0 * PI).sqrt()
+    } else {
+        let (pdf, cdf) = norm_pdf_cdf(eta);
+        pdf + eta * cdf
+    }
+}
+
 /// Complementary error function: the positive-term Maclaurin series of `erf` below 2.5,
 /// Lentz's continued fraction above (relative error near 1e-15 in both ranges).
 pub(crate) fn erfc(x: f64) -> f64 {
+    erfc_with(x, (-x * x).exp())
+}
+
+/// [`erfc`] with `e^{−x²}` given.
+fn erfc_with(x: f64, exp_minus_x2: f64) -> f64 {
     if x < 0.0 {
-        return 2.0 - erfc(-x);
+        return 2.0 - erfc_with(-x, exp_minus_x2);
     }
     if x < 2.5 {
         // erf(x) = 2/√π e^{-x²} Σ 2ⁿ x^{2n+1} / (1·3···(2n+1)); every term positive.
@@ -36,7 +86,7 @@ pub(crate) fn erfc(x: f64) -> f64 {
             term *= 2.0 * x2 / (2.0 * n + 1.0);
             sum += term;
         }
-        1.0 - 2.0 / PI.sqrt() * (-x2).exp() * sum
+        1.0 - 2.0 / PI.sqrt() * exp_minus_x2 * sum
     } else {
         // erfc(x) = e^{-x²}/√π · 1/(x + (1/2)/(x + 1/(x + (3/2)/(x + …)))), modified Lentz.
         let tiny = 1e-300;
@@ -56,7 +106,7 @@ pub(crate) fn erfc(x: f64) -> f64 {
                 break;
             }
         }
-        (-x * x).exp() / PI.sqrt() / f
+        exp_minus_x2 / PI.sqrt() / f
     }
 }
 
@@ -101,5 +151,41 @@ mod tests {
         assert!((gamma(2.5) - 1.329_340_388_179_137).abs() < 1e-14);
         assert!((gamma(4.0) - 6.0).abs() < 1e-13);
         assert!((gamma(0.3) - 2.991_568_987_687_591).abs() < 1e-13);
+    }
+
+    /// The shared exponential changes `φ` by at most a few ulps relative and `Φ` by at most
+    /// `10⁻¹⁵` absolute (the series of `erfc` below 2.5 subtracts, so an ulp of the
+    /// exponential is up to ~10⁻¹² relative of a small `Φ` there, in either version) or
+    /// `10⁻¹³` relative, in both tails and across the switch of `erfc` at 2.5.
+    #[test]
+    fn shared_exponential_matches() {
+        for i in -1200..=1200 {
+            let x = i as f64 * 0.01 + 0.003;
+            let (p, c) = norm_pdf_cdf(x);
+            let (p0, c0) = (norm_pdf(x), norm_cdf(x));
+            // An ulp of exp's argument x²/2 ≤ 72: 72ε relative at most.
+            assert!((p - p0).abs() <= 1e-13 * p0, "pdf {x}: {p} {p0}");
+            assert!(
+                (c - c0).abs() <= 1e-15 || (c - c0).abs() <= 1e-13 * c0,
+                "cdf {x}: {c} {c0}"
+            );
+        }
+        assert_eq!(norm_pdf_cdf(f64::INFINITY), (0.0, 1.0));
+        assert_eq!(norm_pdf_cdf(f64::NEG_INFINITY), (0.0, 0.0));
+    }
+
+    /// The series of `φ(η) + ηΦ(η)` against the closed form, on both sides of its switch at
+    /// `|η| = 1/4`, and check values (`φ(0)` at 0; `g(1) = φ(1) + Φ(1)` from the tables).
+    #[test]
+    fn crossing_factor_series() {
+        for i in -400..=400 {
+            let eta = i as f64 * 1e-3;
+            let g = crossing_factor(eta);
+            let g0 = norm_pdf(eta) + eta * norm_cdf(eta);
+            assert!((g - g0).abs() <= 4e-16 * g0, "{eta}: {g} {g0}");
+        }
+        assert!((crossing_factor(0.0) - 0.398_942_280_401_432_7).abs() < 1e-17);
+        let g1 = 0.241_970_724_519_143_37 + 0.841_344_746_068_542_9;
+        assert!((crossing_factor(1.0) - g1).abs() < 4e-16);
     }
 }
