@@ -512,3 +512,32 @@ fn rail_start_up_meets_1e6_with_substeps() {
     );
     assert!(e_graded < 1e-6, "{e_graded}");
 }
+
+/// A stepper reused on another system (here the same car at another speed profile, so the
+/// kept Schur form and the balancing of the first run would apply) computes what a fresh
+/// stepper computes: what only speeds up a continuing step is dropped when a step does not
+/// continue the previous one. Not bit for bit: the reused stepper differs from a fresh one
+/// by up to 7e-13 relative (also with the warm start and the rescaled factorization disabled:
+/// a cache not found yet), so the comparison allows 1e-10.
+#[test]
+fn reused_cascade_stepper_equals_a_fresh_one() {
+    let m1 = half_car(SinusoidalSpeed::new(25.0, 0.3, 4.0).unwrap());
+    let m2 = half_car(SinusoidalSpeed::new(20.0, 0.4, 3.0).unwrap());
+    let nx = split(&m1);
+    let mut reused = CascadeExponential::new(&m1, nx).unwrap();
+    let first = run(&m1, &mut reused, 2.0, 0.05, 0.5);
+    let again = run(&m2, &mut reused, 2.0, 0.05, 0.5);
+    let mut fresh_solver = CascadeExponential::new(&m2, nx).unwrap();
+    let fresh = run(&m2, &mut fresh_solver, 2.0, 0.05, 0.5);
+    assert!(
+        worst_rel(&first, &fresh, 1) > 1e-3,
+        "the two runs must differ for the test to mean anything"
+    );
+    let d = worst_rel(&again, &fresh, 1);
+    eprintln!("reused against fresh: {d:.1e}");
+    assert!(d < 1e-10, "{d}");
+    // And after reset() on the same system.
+    reused.reset();
+    let after_reset = run(&m2, &mut reused, 2.0, 0.05, 0.5);
+    assert!(worst_rel(&after_reset, &fresh, 1) < 1e-10);
+}

@@ -825,6 +825,16 @@ impl CascadeExponential {
     pub fn reset(&mut self) {
         self.cached_h = None;
         self.prev = None;
+        self.forget_warm_start();
+    }
+
+    /// Drops what only speeds up a step that continues the previous one (the balancing's warm
+    /// start, the kept Sylvester bases), so that a step that does not continue computes
+    /// exactly what a fresh stepper would.
+    fn forget_warm_start(&mut self) {
+        self.ah_warm = false;
+        self.syl_base.c = None;
+        self.aux_base.c = None;
     }
 
     /// Checks that the loaded `K₀` has the input block `P`.
@@ -939,10 +949,15 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for CascadeExponential {
             POSITIVITY_SLACK,
         )?;
         self.check_input_block()?;
+        let id = system_id(system);
+        let continues =
+            matches!(prev, Some((_, end, pid)) if pid == id && crate::time::same_time(end, t, h));
+        if !continues {
+            self.forget_warm_start();
+        }
         self.prepare(system, t, h)?;
         let (n, nx, nz) = (self.n, self.nx, self.n - self.nx);
         let tm = t + 0.5 * h;
-        let id = system_id(system);
         // K̇_∞: zero for a time-invariant system; else the difference quotient against the
         // previous midpoint (same system, this step starts where it ended) or the step start.
         let varying = !self.time_invariant;

@@ -45,13 +45,13 @@
 //! assert!((sigma - 7.745393895949e-3).abs() < 1e-14);
 //! ```
 
-mod contact;
+pub mod contact;
 mod delay;
 pub mod fra;
 mod kanai_tajimi;
 mod moving;
 mod multi_point;
-mod multi_profile;
+pub mod multi_profile;
 mod ore_b176;
 pub mod ore_b176_rails;
 mod rational;

@@ -46,8 +46,9 @@ pub enum CrossLevelForm {
     /// An angle (rad) over the distance `2b` between the contact points (ORE B176): rails at
     /// `z_v ± b θ_c`.
     Angle {
-        /// Half the distance between the contact points `b` (m), about 0.75 for standard
-        /// gauge.
+        /// The half gauge `b` (m) the angle spectrum is defined over — for ORE B176
+        /// [`OreB176Rails::HALF_GAUGE`](super::OreB176Rails::HALF_GAUGE) = 0.75, whatever the
+        /// vehicle's own contact spacing: the rails are `z_v ± b θ_c` with this `b`.
         half_gauge: f64,
     },
     /// A height difference `Δ` of the rails (m, FRA): rails at `z_v ± Δ/2`.
@@ -179,14 +180,6 @@ impl<P: SpeedProfile + Clone> MultiProfileInput<P> {
         let half = match form {
             CrossLevelForm::Angle { half_gauge } => {
                 crate::check::positive("half gauge b of CrossLevelForm::Angle (m)", half_gauge)?;
-                if !half_gauge.is_finite() {
-                    return Err(Error::NonFinite {
-                        what: "half gauge b of CrossLevelForm::Angle (m)",
-                        row: 0,
-                        col: 0,
-                        value: half_gauge,
-                    });
-                }
                 match cross_level.quantity() {
                     ProfileQuantity::Unspecified | ProfileQuantity::CrossLevelAngle => {}
                     ProfileQuantity::CrossLevelHeight => {

@@ -78,14 +78,15 @@ impl Sylvester {
             factored: false,
             w1: vec![0.0; m * n],
             w2: vec![0.0; m * n],
-            tb_base: Vec::new(),
-            wrb_base: Vec::new(),
-            wib_base: Vec::new(),
+            tb_base: Vec::with_capacity(n * n),
+            wrb_base: Vec::with_capacity(n),
+            wib_base: Vec::with_capacity(n),
         }
     }
 
-    /// Keeps the currently factored `B` as the base of [`rescale_b`](Self::rescale_b).
-    /// Allocates once (the first call); requires a successful [`factor`](Self::factor).
+    /// Keeps the currently factored `B` as the base of [`rescale_b`](Self::rescale_b) (into
+    /// workspace reserved by [`new`](Self::new)); requires a successful
+    /// [`factor`](Self::factor).
     pub(crate) fn keep_b_base(&mut self) {
         if !self.factored {
             self.tb_base.clear();

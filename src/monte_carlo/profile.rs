@@ -155,92 +155,156 @@ impl ProfileRun {
     }
 }
 
-/// Largest `‖F Δ‖₁` for which a gap's noise covariance is integrated by quadrature
-/// ([`noise_by_quadrature`]) rather than taken as `P − e^{FΔ} P e^{FᵀΔ}`.
-const QUADRATURE_NORM: f64 = 0.25;
+/// Largest `‖F̂ Δ‖₁` (`F̂` the balanced filter matrix, see [`ShortGaps`]) for which a gap's
+/// noise covariance is integrated from the series ([`ShortGaps::noise`]) directly; longer
+/// gaps are halved until it holds and doubled back ([`ShortGaps::noise_by_doubling`]).
+const QUADRATURE_NORM: f64 = 1.0;
 
-/// Terms of the Taylor series of `e^{Fs} g` (`F^j g / j!`) kept for [`noise_by_quadrature`]:
-/// for `‖F s‖₁ ≤ 1/4` the remainder after 24 terms is below `4^{−24}/24! ≈ 10⁻³⁸` of `‖g‖`.
-const TAYLOR_TERMS: usize = 24;
-
-/// `F^j g / j!`, `j < TAYLOR_TERMS`, one vector after the other.
-fn taylor_vectors(f: MatRef<'_, f64>, g: &[f64]) -> Vec<f64> {
-    let n = g.len();
-    let mut v = Vec::with_capacity(n * TAYLOR_TERMS);
-    v.extend_from_slice(g);
-    for j in 1..TAYLOR_TERMS {
-        for r in 0..n {
-            let mut s = 0.0;
-            for c in 0..n {
-                s += f[(r, c)] * v[(j - 1) * n + c];
-            }
-            v.push(s / j as f64);
-        }
-    }
-    v
-}
-
-fn one_norm(a: MatRef<'_, f64>) -> f64 {
-    (0..a.ncols())
-        .map(|c| (0..a.nrows()).map(|r| a[(r, c)].abs()).sum::<f64>())
-        .fold(0.0, f64::max)
-}
-
-/// `q = W ∫₀^Δ φ(s) φ(s)ᵀ ds`, `φ(s) = e^{Fs} g`, by 8-point Gauss–Legendre (exact for
-/// polynomials of degree 15; with `‖FΔ‖₁ ≤ 1/4` every entry's series converges faster than
-/// `4^{−k}`, so the rule's error is far below the unit round-off of that entry) and `φ` from its
-/// Taylor series ([`taylor_vectors`]). Every entry is a sum of products of accurately computed
-/// values, so even entries of size `Δ⁵ W` keep their relative accuracy, which the difference
+/// The noise covariance of a gap without cancellation (the difference
+/// `P − e^{FΔ} P e^{FᵀΔ}` cancels for gaps short against the filter's correlation lengths:
+/// its Cholesky lost up to 10⁻⁵ of `P` per millimetre gap for the ORE B176 cross-level
+/// filter, and the Monte Carlo profile's σ drifted by 13 %).
+///
+/// In the balanced coordinates `ŝ = D⁻¹ s` (`D = diag(2^{e_i})`, an exact similarity
+/// `F̂ = D⁻¹ F D`, `ĝ = D⁻¹ g`; balancing keeps a companion matrix's norm near its spectral
+/// radius), `e^{F̂s} ĝ = Σ_j s^j v_j` with `v_j = F̂^j ĝ / j!`, and the truncated series is
+/// integrated exactly:
+///
+/// $$ \hat q = W \int_0^\Delta e^{\hat F s} \hat g \hat g^\mathsf T e^{\hat F^\mathsf T s} ds
+///    = W \sum_{i,j} rac{\Delta^{i+j+1}}{i+j+1}\\, v_i v_j^\mathsf T, \qquad q = D \hat q D . $$
+///
+/// With `‖F̂Δ‖₁ ≤ 1` and `N + 24` terms (`N` the filter order) the remainder is below
+/// `1/25!` of every entry's leading term, also for the entries of the slow states of a
+/// companion form, whose series start at `Δ^{2N−1}`; every entry is then a sum of accurately
+/// computed terms, so even those keep their relative accuracy, which the difference
 /// `P − e^{FΔ} P e^{FᵀΔ}` cannot (it carries an absolute error of `ε ‖P‖`).
-fn noise_by_quadrature(powers: &[f64], w: f64, delta: f64) -> Mat<f64> {
-    const X: [f64; 4] = [
-        0.183_434_642_495_649_8,
-        0.525_532_409_916_329,
-        0.796_666_477_413_626_7,
-        0.960_289_856_497_536_3,
-    ];
-    const WT: [f64; 4] = [
-        0.362_683_783_378_362,
-        0.313_706_645_877_887_3,
-        0.222_381_034_453_374_5,
-        0.101_228_536_290_376_3,
-    ];
-    let n = powers.len() / TAYLOR_TERMS;
-    let mut q = Mat::<f64>::zeros(n, n);
-    let mut phi = vec![0.0; n];
-    for (&x, &wt) in X.iter().zip(&WT) {
-        for sign in [-1.0, 1.0] {
-            let s = 0.5 * delta * (1.0 + sign * x);
-            phi.fill(0.0);
-            let mut sj = 1.0;
-            for j in 0..TAYLOR_TERMS {
-                for r in 0..n {
-                    phi[r] += sj * powers[j * n + r];
+struct ShortGaps {
+    n: usize,
+    terms: usize,
+    /// `v_j`, one vector after the other.
+    v: Vec<f64>,
+    /// The balancing exponents `e_i`.
+    e: Vec<i32>,
+    /// `‖F̂‖₁`.
+    norm: f64,
+    w: f64,
+}
+
+impl ShortGaps {
+    fn new(f: MatRef<'_, f64>, g: &[f64], w: f64) -> Self {
+        let n = g.len();
+        let terms = n + 24;
+        let mut fb: Vec<f64> = (0..n * n).map(|k| f[(k % n, k / n)]).collect();
+        let mut e = vec![0i32; n];
+        crate::linalg::balance::balance(&mut fb, n, &mut e);
+        let norm = (0..n)
+            .map(|c| (0..n).map(|r| fb[r + c * n].abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        let mut v = Vec::with_capacity(n * terms);
+        v.extend((0..n).map(|i| crate::linalg::balance::ldexp(g[i], -e[i])));
+        for j in 1..terms {
+            for r in 0..n {
+                let mut s = 0.0;
+                for c in 0..n {
+                    s += fb[r + c * n] * v[(j - 1) * n + c];
                 }
-                sj *= s;
-            }
-            let weight = 0.5 * delta * wt * w;
-            for c in 0..n {
-                for r in 0..n {
-                    q[(r, c)] += weight * phi[r] * phi[c];
-                }
+                v.push(s / j as f64);
             }
         }
+        Self {
+            n,
+            terms,
+            v,
+            e,
+            norm,
+            w,
+        }
     }
-    q
+
+    /// Whether a gap `Δ` is short enough for [`noise`](Self::noise) alone.
+    #[cfg(test)]
+    fn applies(&self, delta: f64) -> bool {
+        self.norm * delta <= QUADRATURE_NORM
+    }
+
+    /// `q` of any gap `Δ`: the series on `Δ / 2^k` with `‖F̂Δ‖₁ / 2^k ≤ 1`, then `k`
+    /// doublings `q(2δ) = q(δ) + e^{Fδ} q(δ) e^{Fᵀδ}` — sums of positive semidefinite terms,
+    /// so no cancellation at any gap length.
+    ///
+    /// # Errors
+    /// The errors of the matrix exponential.
+    fn noise_by_doubling(&self, f: MatRef<'_, f64>, delta: f64) -> Result<Mat<f64>> {
+        let x = self.norm * delta;
+        let k = if x <= QUADRATURE_NORM {
+            0
+        } else {
+            (x / QUADRATURE_NORM).log2().ceil() as i32
+        };
+        let d0 = crate::linalg::balance::ldexp(delta, -k);
+        let mut q = self.noise(d0);
+        if k > 0 {
+            let n = self.n;
+            let mut e = expm(Mat::<f64>::from_fn(n, n, |r, c| f[(r, c)] * d0).as_ref())?;
+            for _ in 0..k {
+                let eq = mat_mul(e.as_ref(), q.as_ref());
+                let eqe = mat_mul(eq.as_ref(), e.transpose());
+                for c in 0..n {
+                    for r in 0..n {
+                        q[(r, c)] += 0.5 * (eqe[(r, c)] + eqe[(c, r)]);
+                    }
+                }
+                e = mat_mul(e.as_ref(), e.as_ref());
+            }
+        }
+        Ok(q)
+    }
+
+    /// `q` of a gap `Δ` with `‖F̂Δ‖₁ ≤ 1` (see the type's docs).
+    fn noise(&self, delta: f64) -> Mat<f64> {
+        let (n, t) = (self.n, self.terms);
+        // u_j = Δ^j v_j, then q̂ = W Δ Σ u_i u_jᵀ / (i + j + 1).
+        let mut u = self.v.clone();
+        let mut p = 1.0;
+        for j in 0..t {
+            for r in 0..n {
+                u[j * n + r] *= p;
+            }
+            p *= delta;
+        }
+        let mut q = Mat::<f64>::zeros(n, n);
+        for c in 0..n {
+            for r in 0..=c {
+                let mut s = 0.0;
+                for i in 0..t {
+                    let ui = u[i * n + r];
+                    if ui == 0.0 {
+                        continue;
+                    }
+                    for j in 0..t {
+                        s += ui * u[j * n + c] / (i + j + 1) as f64;
+                    }
+                }
+                let v = crate::linalg::balance::ldexp(self.w * delta * s, self.e[r] + self.e[c]);
+                q[(r, c)] = v;
+                q[(c, r)] = v;
+            }
+        }
+        q
+    }
 }
 
 fn chol_psd(a: MatRef<'_, f64>) -> Vec<f64> {
-    // Cholesky of a symmetric PSD matrix, zero columns where the pivot vanishes.
+    // Cholesky of a symmetric PSD matrix, zero columns where the pivot vanishes: relative to
+    // its own diagonal entry (the diagonal of a short gap's noise spans many decades, so a
+    // floor relative to the largest one would drop genuine pivots).
     let n = a.nrows();
     let mut l = vec![0.0; n * n];
-    let scale = (0..n).map(|i| a[(i, i)].abs()).fold(0.0, f64::max);
     for j in 0..n {
         let mut d = a[(j, j)];
         for k in 0..j {
             d -= l[j + k * n] * l[j + k * n];
         }
-        if d <= 1e-14 * scale {
+        if d.is_nan() || d <= 4.0 * n as f64 * f64::EPSILON * a[(j, j)].abs() {
             continue;
         }
         let dj = d.sqrt();
@@ -334,7 +398,7 @@ impl ProfileMonteCarlo {
         // checked in order, so the error reported is the first one whatever the thread count.
         let mut trans = vec![0.0; total * 2 * nn];
         let f = filter.f();
-        let powers = taylor_vectors(f, filter.g());
+        let short = ShortGaps::new(f, filter.g(), filter.intensity());
         let status: Vec<Result<()>> = trans
             .par_chunks_mut(2 * nn)
             .enumerate()
@@ -351,28 +415,9 @@ impl ProfileMonteCarlo {
                     }
                 }
                 let e = expm(fd.as_ref())?;
-                let q = if one_norm(fd.as_ref()) <= QUADRATURE_NORM {
-                    // Short gap: P − e^{FΔ} P e^{FᵀΔ} would cancel (its entries in the
-                    // directions of the filter's slow states are far below ε‖P‖, and the
-                    // Cholesky of the nearly singular result then loses the whole noise); the
-                    // integral itself has no cancellation.
-                    noise_by_quadrature(&powers, filter.intensity(), delta)
-                } else {
-                    let ep = mat_mul(e.as_ref(), pf.as_ref());
-                    let epe = mat_mul(ep.as_ref(), e.transpose());
-                    let mut q = pf.clone();
-                    for c in 0..nf {
-                        for r in 0..nf {
-                            q[(r, c)] -= epe[(r, c)];
-                        }
-                    }
-                    for c in 0..nf {
-                        for r in 0..nf {
-                            q[(r, c)] = 0.5 * (q[(r, c)] + q[(c, r)]);
-                        }
-                    }
-                    q
-                };
+                // The gap's noise covariance without the cancelling difference
+                // P − e^{FΔ} P e^{FᵀΔ} (see ShortGaps).
+                let q = short.noise_by_doubling(f, delta)?;
                 let l = chol_psd(q.as_ref());
                 for c in 0..nf {
                     for r in 0..nf {
@@ -560,79 +605,124 @@ fn mat_mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::excitation::{IrregularityLevel, OreB176, SinusoidalSpeed};
+    use crate::monte_carlo::rng::{Xoshiro256pp, Ziggurat};
+    use crate::vehicles::RailVehicle;
+
+    /// The transition of one gap as `ProfileMonteCarlo::new` forms it: `(E, L)`.
+    fn gap(
+        filter: &ShapingFilter,
+        short: &ShortGaps,
+        delta: f64,
+    ) -> (Mat<f64>, Vec<f64>, Mat<f64>) {
+        let (f, nf) = (filter.f(), filter.order());
+        let p = filter.stationary_covariance().unwrap();
+        let fd = Mat::<f64>::from_fn(nf, nf, |r, c| f[(r, c)] * delta);
+        let e = expm(fd.as_ref()).unwrap();
+        let epe = mat_mul(mat_mul(e.as_ref(), p.as_ref()).as_ref(), e.transpose());
+        let q = short.noise_by_doubling(f, delta).unwrap();
+        (epe, chol_psd(q.as_ref()), q)
+    }
 
     /// A gap's transition must keep the profile stationary, `E P Eᵀ + L Lᵀ = P`, to round-off
-    /// of every entry's scale — also for gaps far shorter than the filter's correlation
-    /// lengths, where `P − E P Eᵀ` cancels (the ORE B176 cross-level filter: its Cholesky lost
-    /// up to 10⁻⁵ of `P` per millimetre gap, and the Monte Carlo profile's σ drifted by 13 %).
+    /// of every entry's scale, at every gap length from 0.1 µm to 1 m — also where
+    /// `P − E P Eᵀ` cancels — for the ORE B176 cross-level filter and for a sixth-order
+    /// filter whose poles span three decades.
     #[test]
     fn short_gaps_keep_the_profile_stationary() {
         use crate::excitation::{IrregularityLevel, OreB176Rails, Sidedness, ToShapingFilter};
-        let filter = OreB176Rails::cross_level(IrregularityLevel::High, Sidedness::TwoSided)
+        let cross = OreB176Rails::cross_level(IrregularityLevel::High, Sidedness::TwoSided)
             .to_shaping_filter()
             .unwrap();
-        let (f, nf) = (filter.f(), filter.order());
-        let p = filter.stationary_covariance().unwrap();
-        let powers = taylor_vectors(f, filter.g());
-        for delta in [1e-6, 1e-4, 5e-3, 0.02, 0.1] {
-            let fd = Mat::<f64>::from_fn(nf, nf, |r, c| f[(r, c)] * delta);
-            assert!(one_norm(fd.as_ref()) <= QUADRATURE_NORM);
-            let e = expm(fd.as_ref()).unwrap();
-            let q = noise_by_quadrature(&powers, filter.intensity(), delta);
-            let l = chol_psd(q.as_ref());
-            let epe = mat_mul(mat_mul(e.as_ref(), p.as_ref()).as_ref(), e.transpose());
+        // Companion form of Π (s + p_k), g = e_N, u = s₁.
+        let poles = [0.05, 0.3, 1.0, 3.0, 10.0, 40.0];
+        let mut d = vec![1.0];
+        for &pk in &poles {
+            let mut next = vec![0.0; d.len() + 1];
+            for (i, &c) in d.iter().enumerate() {
+                next[i] += c * pk;
+                next[i + 1] += c;
+            }
+            d = next;
+        }
+        let n6 = poles.len();
+        let f6 = Mat::<f64>::from_fn(n6, n6, |r, c| {
+            if r + 1 == c {
+                1.0
+            } else if r == n6 - 1 {
+                -d[c]
+            } else {
+                0.0
+            }
+        });
+        let mut g6 = vec![0.0; n6];
+        g6[n6 - 1] = 1.0;
+        let mut h6 = vec![0.0; n6];
+        h6[0] = 1.0;
+        let sixth = ShapingFilter::new(f6, g6, h6, 1.0).unwrap();
+        for (name, filter, slowest) in [
+            ("cross-level", &cross, OreB176::OMEGA_R),
+            ("sixth order", &sixth, poles[0]),
+        ] {
+            let nf = filter.order();
+            let p = filter.stationary_covariance().unwrap();
+            let short = ShortGaps::new(filter.f(), filter.g(), filter.intensity());
+            let mut used_series = 0;
+            for delta in [1e-7, 1e-5, 1e-4, 1e-3, 5e-3, 0.02, 0.1, 1.0] {
+                used_series += usize::from(short.applies(delta));
+                let (epe, l, q) = gap(filter, &short, delta);
+                for c in 0..nf {
+                    for r in 0..nf {
+                        let ll: f64 = (0..nf).map(|k| l[r + k * nf] * l[c + k * nf]).sum();
+                        let scale = (p[(r, r)] * p[(c, c)]).sqrt();
+                        let res = (epe[(r, c)] + ll - p[(r, c)]).abs() / scale;
+                        // What matters is the bias the residual leaves in the stationary
+                        // covariance: the residual of every gap, divided by the fraction
+                        // 2 λ_min Δ the slowest state forgets per gap. With the difference
+                        // P − E P Eᵀ the cross-level's bias was about 0.1 (2e-5 at Δ = 5 mm),
+                        // the sixth-order filter's 3e-4 at Δ = 0.1.
+                        // (Below 0.1 mm the residual is the round-off of forming E P Eᵀ
+                        // itself, as in the recursion, not a property of the transition.)
+                        if delta >= 1e-4 {
+                            let bias = res / (2.0 * slowest * delta).min(1.0);
+                            assert!(bias < 1e-9, "{name}, Δ = {delta}: ({r}, {c}) {bias:e}");
+                        } else {
+                            assert!(res < 1e-13, "{name}, Δ = {delta}: ({r}, {c}) {res:e}");
+                        }
+                        if short.applies(delta) {
+                            // L Lᵀ reproduces q entry by entry (no genuine pivot dropped).
+                            let sq = (q[(r, r)] * q[(c, c)]).sqrt();
+                            let rel = (ll - q[(r, c)]).abs() / sq;
+                            assert!(rel <= 1e-9, "{name}, Δ = {delta}: ({r}, {c}) {rel:e}");
+                        }
+                    }
+                }
+            }
+            assert!(
+                used_series >= 3,
+                "{name}: the series was used for {used_series} gaps"
+            );
+        }
+        // For short gaps the leading Taylor term is known in closed form (companion form,
+        // `g = e_N`): `q_ij ≈ W Δ^{k} / ((N−i)! (N−j)! k)`, `k = 2N − i − j + 1` (1-based),
+        // with a relative correction of order `‖F‖ Δ`.
+        let short = ShortGaps::new(cross.f(), cross.g(), cross.intensity());
+        let nf = cross.order();
+        let fact = |k: usize| (1..=k).map(|x| x as f64).product::<f64>();
+        for delta in [1e-6, 1e-4] {
+            let q = short.noise(delta);
             for c in 0..nf {
                 for r in 0..nf {
-                    let ll: f64 = (0..nf).map(|k| l[r + k * nf] * l[c + k * nf]).sum();
-                    let scale = (p[(r, r)] * p[(c, c)]).sqrt();
-                    let res = (epe[(r, c)] + ll - p[(r, c)]).abs() / scale;
-                    assert!(res < 1e-12, "Δ = {delta}: ({r}, {c}) {res:e}");
-                    // L Lᵀ reproduces the quadrature's q entry by entry where no pivot falls
-                    // below chol_psd's 10⁻¹⁴ of the largest (q₁₁/q₃₃ ~ Δ⁴ for this filter).
-                    if delta >= 1e-3 {
-                        let sq = (q[(r, r)] * q[(c, c)]).sqrt();
-                        assert!(
-                            (ll - q[(r, c)]).abs() <= 1e-9 * sq,
-                            "Δ = {delta}: ({r}, {c})"
-                        );
-                    }
-                }
-            }
-            // Where the difference cancels least, both agree to its accuracy.
-            if delta == 0.1 {
-                for c in 0..nf {
-                    for r in 0..nf {
-                        let d = p[(r, c)] - epe[(r, c)];
-                        let scale = (q[(r, r)] * q[(c, c)]).sqrt();
-                        assert!(
-                            (d - q[(r, c)]).abs() < 1e-4 * scale,
-                            "Δ = {delta}: {d} {}",
-                            q[(r, c)]
-                        );
-                    }
-                }
-            }
-            // For short gaps the leading Taylor term is known in closed form (companion form,
-            // `g = e_N`): `q_ij ≈ W Δ^{k} / ((N−i)! (N−j)! k)`, `k = 2N − i − j + 1` (1-based),
-            // with a relative correction of order `‖F‖ Δ`.
-            if delta <= 1e-4 {
-                let fact = |k: usize| (1..=k).map(|x| x as f64).product::<f64>();
-                for c in 0..nf {
-                    for r in 0..nf {
-                        let (i, j) = (r + 1, c + 1);
-                        let k = 2 * nf - i - j + 1;
-                        let lead = filter.intensity() * delta.powi(k as i32)
-                            / (fact(nf - i) * fact(nf - j) * k as f64);
-                        let rel = (q[(r, c)] / lead - 1.0).abs();
-                        assert!(rel < 10.0 * delta, "Δ = {delta}: ({r}, {c}) {rel:e}");
-                    }
+                    let (i, j) = (r + 1, c + 1);
+                    let k = 2 * nf - i - j + 1;
+                    let lead = cross.intensity() * delta.powi(k as i32)
+                        / (fact(nf - i) * fact(nf - j) * k as f64);
+                    let rel = (q[(r, c)] / lead - 1.0).abs();
+                    assert!(rel < 10.0 * delta, "Δ = {delta}: ({r}, {c}) {rel:e}");
                 }
             }
         }
     }
-    use crate::excitation::{IrregularityLevel, OreB176, SinusoidalSpeed};
-    use crate::monte_carlo::rng::{Xoshiro256pp, Ziggurat};
-    use crate::vehicles::RailVehicle;
 
     fn rail(steps: usize, every: usize) -> ProfileMonteCarlo {
         let filter = OreB176::paper(IrregularityLevel::High).shaping_filter();

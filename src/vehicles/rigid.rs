@@ -185,7 +185,8 @@ impl RigidModel {
         })
     }
 
-    /// Coordinate names in the order of `q` (`"<body>"` bounce, `"<body> pitch"`).
+    /// Coordinate names in the order of `q` (`"<body>"` bounce, `"<body> pitch"`,
+    /// `"<body> roll"`).
     pub fn coordinates(&self) -> &[String] {
         &self.coords
     }

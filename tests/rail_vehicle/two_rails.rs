@@ -211,6 +211,40 @@ fn two_rail_vehicle_variable_speed_matches_profile_monte_carlo() {
         },
     )
     .unwrap();
+    // The cascade step (block-triangular exponential, rescaled Sylvester factorization)
+    // against this adaptive Magnus-6 propagation, an independent stepper. This speed changes
+    // by ±40 % within 5 s, far faster than the paper's, so the step is 10 ms (at the example's
+    // 0.1 s it errs by 9e-4 here; the error is second order in the step).
+    {
+        use randvib::covariance::{CascadeExponential, StartUp, SubSteps, TimeGrid, propagate};
+        let nx = 2 * model.structure().coordinate_count();
+        let mut cascade = SubSteps::new(
+            CascadeExponential::new(&model, nx).unwrap(),
+            StartUp::new(2.0, 16).unwrap(),
+        );
+        let mut k = model.initial_covariance().unwrap();
+        let mut got = Vec::new();
+        propagate(
+            &model,
+            &mut cascade,
+            &TimeGrid::spanning(0.0, t_end, 0.01).unwrap(),
+            k.as_mut(),
+            &Schedule::Times(times.clone()),
+            |_, t, k| -> randvib::Result<()> {
+                got.push(model.output_std(t, k)?);
+                Ok(())
+            },
+        )
+        .unwrap();
+        let mut worst = 0.0f64;
+        for (a, b) in got.iter().zip(&cov_std).skip(1) {
+            for (x, y) in a.iter().zip(b) {
+                worst = worst.max((x / y - 1.0).abs());
+            }
+        }
+        eprintln!("cascade against adaptive Magnus-6: worst relative difference {worst:.2e}");
+        assert!(worst < 2e-5, "{worst}");
+    }
     let s = vehicle.structure();
     let c = model.catalogue_rows();
     let offsets = vehicle.parameters().vertical.offsets();
