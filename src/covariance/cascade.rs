@@ -551,6 +551,8 @@ macro_rules! solves {
 struct SylBase {
     av: Mat<f64>,
     c: Option<f64>,
+    /// Factorizations served by rescaling (for the tests).
+    rescaled: usize,
 }
 
 /// Largest ratio `c / c_base` (and its inverse) for which the kept Schur form is rescaled
@@ -571,6 +573,7 @@ fn factor_syl(
     if let (Some(c), Some(c0)) = (c, base.c) {
         let r = c / c0;
         if (1.0 / MAX_RESCALE..=MAX_RESCALE).contains(&r) && base.av.as_ref() == av {
+            base.rescaled += 1;
             return syl.rescale_b(r);
         }
     }
@@ -776,10 +779,12 @@ impl CascadeExponential {
             syl_base: SylBase {
                 av: z(nx, nx),
                 c: None,
+                rescaled: 0,
             },
             aux_base: SylBase {
                 av: z(nx, nx),
                 c: None,
+                rescaled: 0,
             },
             lyap: Lyapunov::new(nx),
             lyap_av: z(nx, nx),
@@ -1111,5 +1116,39 @@ impl Stepper for CascadeExponential {
 
     fn order(&self) -> u32 {
         2
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::excitation::{DelayOptions, IrregularityLevel, OreB176, SinusoidalSpeed};
+    use crate::vehicles::HalfCar;
+
+    /// A profile at variable speed (`A_z = v(t) 𝔽`, the structure unchanged) is stepped with
+    /// the kept Schur form rescaled, not a new decomposition, after the first step; a
+    /// non-continuing step starts afresh.
+    #[test]
+    fn variable_speed_steps_rescale_the_kept_factorization() {
+        let m = HalfCar::sedan()
+            .on_road(
+                &OreB176::paper(IrregularityLevel::Low),
+                SinusoidalSpeed::new(25.0, 0.3, 4.0).unwrap(),
+                DelayOptions::new().tolerance(1e-4),
+            )
+            .unwrap();
+        let nx = 2 * m.structure().coordinate_count();
+        let mut s = CascadeExponential::new(&m, nx).unwrap();
+        let mut k = m.initial_covariance().unwrap();
+        for i in 0..10 {
+            s.step(&m, 0.05 * i as f64, 0.05, k.as_mut()).unwrap();
+        }
+        assert_eq!(
+            s.syl_base.rescaled, 9,
+            "every step after the first rescales"
+        );
+        assert!(s.syl_base.c.is_some() && s.ah_warm);
+        s.reset();
+        assert!(s.syl_base.c.is_none() && !s.ah_warm);
     }
 }
