@@ -418,6 +418,7 @@ impl ProfileMonteCarlo {
                 // The gap's noise covariance without the cancelling difference
                 // P − e^{FΔ} P e^{FᵀΔ} (see ShortGaps).
                 let q = short.noise_by_doubling(f, delta)?;
+                crate::check::finite_mat("noise covariance of a profile gap", q.as_ref())?;
                 let l = chol_psd(q.as_ref());
                 for c in 0..nf {
                     for r in 0..nf {
