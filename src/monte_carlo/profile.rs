@@ -232,9 +232,19 @@ impl ShortGaps {
     /// so no cancellation at any gap length.
     ///
     /// # Errors
-    /// The errors of the matrix exponential.
+    /// [`Error::NonFinite`] for a gap whose length times `‖F̂‖₁` is not finite (at most about
+    /// 1,030 doublings otherwise); the errors of the matrix exponential.
     fn noise_by_doubling(&self, f: MatRef<'_, f64>, delta: f64) -> Result<Mat<f64>> {
         let x = self.norm * delta;
+        // A gap whose length overflowed (positions far apart) would ask for 2³¹ doublings.
+        if !x.is_finite() {
+            return Err(Error::NonFinite {
+                what: "length of a gap between profile samples times ‖F‖ (the distances travelled are too far apart)",
+                row: 0,
+                col: 0,
+                value: x,
+            });
+        }
         let k = if x <= QUADRATURE_NORM {
             0
         } else {
