@@ -2,11 +2,11 @@
 //!
 //! - `adaptive/paper_X_zero`, `adaptive/paper_F_zero`: the paper's whole 120 s run (model X
 //!   or F, K(0) = 0) at the example's default tolerances `rtol = 1e-7`, `atol = 1e-14`
-//!   (which meet 1e-6 relative on every output for t ≥ 1 s, see tests/adaptive.rs), observed
+//!   (which meet 1e-6 relative on every output for t ≥ 1 s, see tests/suite/adaptive.rs), observed
 //!   every 0.5 s like `examples/paper.rs`;
 //! - `adaptive/ltv/{6,50,200}`: a seeded random stable time-varying system over 10 s at
 //!   `rtol = 1e-6`, `atol = 1e-12`, K(0) = 0, observed at the end (within 1e-6 of a
-//!   fixed-step reference: `ltv_bench_problem_meets_its_tolerance` in tests/adaptive.rs;
+//!   fixed-step reference: `ltv_bench_problem_meets_its_tolerance` in tests/suite/adaptive.rs;
 //!   n = 200 runs through faer's level-3 products, `n > 16`).
 //!
 //! Compare with `paper_run/*` (fixed steps) and `benches/reference/scipy_dop853.py`.
@@ -19,7 +19,7 @@ use randvib::vehicles::paper_case;
 use std::hint::black_box;
 use std::time::Duration;
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/suite/common/mod.rs"]
 mod common;
 
 /// `A(t) = A₀ + 0.5 sin(t) E` (A₀ skew part minus the identity, so stable), `B` one column

@@ -15,7 +15,7 @@ use randvib::lyapunov::{Lyapunov, LyapunovMethod, Sylvester};
 use std::hint::black_box;
 use std::time::Duration;
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/suite/common/mod.rs"]
 mod common;
 
 use common::SplitMix as SplitMix64;

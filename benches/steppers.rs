@@ -9,7 +9,7 @@ use randvib::mean::{MeanSolver, Trapezoidal};
 use std::hint::black_box;
 use std::time::Duration;
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/suite/common/mod.rs"]
 mod common;
 
 use common::Wobbling;

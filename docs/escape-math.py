@@ -13,7 +13,7 @@ idempotent):
     python3 docs/escape-math.py src            # rewrite in place
     python3 docs/escape-math.py --check src    # list what it would change, exit 1 if any
 
-`tests/doc_math.rs` runs the same check on every `cargo test`.
+`tests/suite/doc_math.rs` runs the same check on every `cargo test`.
 """
 import pathlib
 import re

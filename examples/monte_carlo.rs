@@ -29,7 +29,7 @@ const USAGE: &str = "usage: monte_carlo [--model frozen|exact] [--paths N] [--dt
 [--seed S] [--duration SECONDS] [--out DIR] [--scheme exact|euler]";
 
 /// Step of the covariance reference run (Crank–Nicolson at 1 ms is within 1e-6 of an
-/// independent high-accuracy solution: tests/paper.rs).
+/// independent high-accuracy solution: tests/suite/paper.rs).
 const COVARIANCE_DT: f64 = 1e-3;
 
 struct Options {

@@ -26,7 +26,7 @@ pub struct EnvelopeMoments {
 /// For true moments `|λ₁| ≤ √(λ₀λ₂)` holds exactly (Cauchy–Schwarz for `x` and the Hilbert
 /// transform of `ẋ`). [`envelope_moments`] computes `λ₀, λ₂` and `λ₁` by two propagations of
 /// the same system from the same start with the same step; their relative errors (measured
-/// in `tests/response_envelope.rs`: at most 7·10⁻⁷ for a time-varying oscillator at
+/// in `tests/suite/response_envelope.rs`: at most 7·10⁻⁷ for a time-varying oscillator at
 /// `h = 0.01`, second order in `h`) enter the ratio about twice, so `10⁻⁵` covers them with
 /// a margin while a ratio from unrelated moments (another system, start or scaling) is far
 /// beyond it. Within the allowance `q = 0`.

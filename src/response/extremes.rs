@@ -46,7 +46,7 @@ const GL8: [(f64, f64); 4] = [
 
 /// The relative accuracy of [`max_abs_stats`]' mean and standard deviation: the adaptive
 /// rule refines until its error estimate is below a tenth of this, and it is tested
-/// against a dense composite rule of 8192 levels (`tests/response.rs`,
+/// against a dense composite rule of 8192 levels (`tests/suite/response.rs`,
 /// `extremes_quadrature_against_the_dense_rule`: stationary runs of 10 to 10⁴ zero
 /// crossings, a history from rest, one with a mean, both starts and methods). A negative
 /// variance `E[max²] − E[max]²` within this tolerance of `E[max²]` is round-off and clamped

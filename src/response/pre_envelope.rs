@@ -15,7 +15,7 @@
 //! `g(τ) = Φ B W Bᵀ − …` is `τ g₁ + O(τ²)` with `g₁ = A Q − Q Aᵀ − Ḃ W Bᵀ + B W Ḃᵀ`, so it
 //! adds `(c₁/π) g₁`, `c₁ = ∫ (1 − τK) dτ` (an error `O((‖A‖/b_max)²)` relative).
 //!
-//! Measured (`tests/response_envelope.rs`): against the exponential-integral closed form of
+//! Measured (`tests/suite/response_envelope.rs`): against the exponential-integral closed form of
 //! time-invariant systems from rest, at most 2.7·10⁻⁸ relative at `h = 0.01`; against a direct
 //! double quadrature for a time-varying oscillator, 6.9·10⁻⁷ at `h = 0.01`, 2.0·10⁻⁷ at
 //! `h = 0.005` (second order in `h`).

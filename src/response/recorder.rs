@@ -596,7 +596,7 @@ fn integrate_damage(
 ///
 /// The caller propagates `K` with a scheme and step of its own choice, so the two agree only
 /// to the discretization error of both (Crank–Nicolson at `h = 0.01` on the oscillator of
-/// `tests/response_recorder.rs` and at 1 ms on the paper's vehicle stay far inside it); a `K`
+/// `tests/suite/response_recorder.rs` and at 1 ms on the paper's vehicle stay far inside it); a `K`
 /// of another system, another start or another scaling differs by far more.
 pub const ENVELOPE_VARIANCE_TOLERANCE: f64 = 1e-2;
 

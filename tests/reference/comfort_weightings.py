@@ -1,4 +1,4 @@
-"""Independent reference values for tests/comfort_filters.rs (numpy only).
+"""Independent reference values for tests/suite/comfort_filters.rs (numpy only).
 
 Evaluates the ISO 2631-1 / ISO 8041 weightings H = K H_h H_l H_t H_s directly from their
 defining parameters (ISO 8041 parameter table; Q1 = Q2 = 1/sqrt(2); H_s with DC gain

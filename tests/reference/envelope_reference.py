@@ -1,5 +1,5 @@
 """Independent reference values of the non-stationary first spectral moment lambda_1(t) from
-rest, for tests/response_envelope.rs (pre-envelope covariance C(t) = E[y y~^T],
+rest, for tests/suite/response_envelope.rs (pre-envelope covariance C(t) = E[y y~^T],
 Di Paola & Petrucci 1990):
 
     C' = A C + C A^T + D(t),

@@ -1,4 +1,4 @@
-"""Independent reference for tests/excitation.rs: drift of Var(u) in the frozen-speed model F.
+"""Independent reference for tests/suite/excitation.rs: drift of Var(u) in the frozen-speed model F.
 
 Model F for ORE B176 (a = 0.0206, b = 0.8246 rad/m), state [u, u'] in time:
     A(t) = [[0, 1], [-a b v^2, -(a+b) v]],  B(t) = [0, v^(3/2)],  W = 2 pi A_v b^2 (two-sided).

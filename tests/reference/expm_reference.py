@@ -1,7 +1,7 @@
-"""Reference values for tests/discretize.rs: SciPy's expm on fixed pseudo-random matrices.
+"""Reference values for tests/suite/discretize.rs: SciPy's expm on fixed pseudo-random matrices.
 
 Run: python3 tests/reference/expm_reference.py  (numpy, scipy)
-Prints Rust array literals that are pasted into tests/discretize.rs.
+Prints Rust array literals that are pasted into tests/suite/discretize.rs.
 """
 import numpy as np
 import scipy

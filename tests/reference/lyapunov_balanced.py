@@ -1,9 +1,9 @@
-"""Reference solutions for tests/scaling.rs: badly scaled Lyapunov equations.
+"""Reference solutions for tests/suite/scaling.rs: badly scaled Lyapunov equations.
 
     python3 tests/reference/lyapunov_balanced.py > tests/reference/lyapunov_balanced.txt
 
 Each case is generated from a seed by integer SplitMix64 arithmetic and elementwise IEEE
-operations that Rust reproduces bit for bit (tests/scaling.rs has the same generator):
+operations that Rust reproduces bit for bit (tests/suite/scaling.rs has the same generator):
 
     d_i   = P10[k_i] * (1 + u/2)          k_i uniform in -4..4  (D spans about 1e-4 .. 1.5e4)
     Â_ij  = u_ij,   Â_ii = u_ii - (sqrt(n) + 1)       (stable)

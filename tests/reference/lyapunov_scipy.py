@@ -1,4 +1,4 @@
-"""Reference values for tests/lyapunov.rs from SciPy.
+"""Reference values for tests/suite/lyapunov.rs from SciPy.
 
     python3 tests/reference/lyapunov_scipy.py
 

@@ -1,4 +1,4 @@
-"""Independent reference for tests/quarter_car.rs: the quarter car (400/40 kg, 20 kN/m,
+"""Independent reference for tests/suite/quarter_car.rs: the quarter car (400/40 kg, 20 kN/m,
 1.5 kN s/m, tyre 180 kN/m, no tyre damping) on an ISO 8608 class-C road (G_d(n0) = 256e-6 m^3
 at n0 = 0.1 cycle/m, w = 2, one-sided, cut-on n_c = 0.011 cycle/m) at constant speed v.
 

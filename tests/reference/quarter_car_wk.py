@@ -1,5 +1,5 @@
 """Independent reference for the Wk-weighted body acceleration of the quarter car in
-tests/quarter_car.rs (same car and class-C road as tests/reference/quarter_car.py, constant
+tests/suite/quarter_car.rs (same car and class-C road as tests/reference/quarter_car.py, constant
 speed v, stationary).
 
 Wk is written here from ISO 2631-1 (Annex A) as one rational function, not from the crate's

@@ -1,4 +1,4 @@
-"""Independent reference values for tests/response.rs (spectral moments, PSD, extremes).
+"""Independent reference values for tests/suite/response.rs (spectral moments, PSD, extremes).
 
 Spectral moments are integrals of the one-sided PSD G(w) = 2 S(w),
 S(w) = |c (iwI - A)^-1 B|^2 W / (2 pi), by adaptive quadrature (scipy.integrate.quad);

@@ -1,4 +1,4 @@
-"""Reference values for tests/mechanical.rs and tests/vehicle.rs.
+"""Reference values for tests/suite/mechanical.rs and tests/suite/vehicle.rs.
 
 Independent of the crate: the modes of the paper's two-mass vehicle from the roots of the
 characteristic polynomial det(M s^2 + C s + K) = 0 (numpy.roots), and the stationary covariance

@@ -1,7 +1,7 @@
 //! Where Crank–Nicolson leaves the positive semidefinite cone on a lightly damped oscillator
 //! (the measurement `docs/theory.md` quotes): the smallest step `h` at which a run of 400
 //! steps meets [`Error::LostPositivity`], from a full-rank and from a rank-deficient `K₀`.
-//! The exponential stepper never does. `cargo test --test positivity_onset -- --nocapture`
+//! The exponential stepper never does. `cargo test --test suite positivity_onset:: -- --nocapture`
 //! prints the table.
 
 use faer::{Mat, mat};

@@ -11,7 +11,7 @@ use randvib::linalg::expm::expm;
 use randvib::lyapunov::{Lyapunov, LyapunovMethod, lyap, sylvester};
 use randvib::{Error, StateSpace};
 
-mod common;
+use crate::common;
 
 use common::fro;
 
@@ -71,7 +71,7 @@ fn badly_scaled(n: usize, seed: u64) -> (Mat<f64>, Mat<f64>) {
 
 /// The cases of `tests/reference/lyapunov_balanced.txt`: `(n, seed, X)`.
 fn reference_cases() -> Vec<(usize, u64, Mat<f64>)> {
-    let text = include_str!("reference/lyapunov_balanced.txt");
+    let text = include_str!("../reference/lyapunov_balanced.txt");
     let mut out = Vec::new();
     let mut cur: Option<(usize, u64, Vec<f64>)> = None;
     let finish = |c: (usize, u64, Vec<f64>), out: &mut Vec<(usize, u64, Mat<f64>)>| {

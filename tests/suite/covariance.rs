@@ -1,6 +1,6 @@
 //! One harness runs every covariance stepper against every reference problem.
 
-mod common;
+use crate::common;
 
 use common::*;
 use faer::Mat;

@@ -1,7 +1,7 @@
 //! A stepper reused with another system of the same size must not reuse the first system's
 //! cached matrices or factorizations: its result equals that of a fresh stepper, bit for bit.
 
-mod common;
+use crate::common;
 
 use common::oscillator;
 use faer::{Col, Mat, MatMut, mat};

@@ -11,7 +11,7 @@ use randvib::vehicles::{TwoMassParameters, TwoMassVehicle};
 use randvib::{Error, LinearSystem, OutputMap};
 use std::f64::consts::PI;
 
-mod common;
+use crate::common;
 
 use common::lyapunov_kron;
 

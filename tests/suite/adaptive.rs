@@ -1,7 +1,7 @@
 //! The fourth-order Magnus stepper and the adaptive driver: order, exactness, positivity,
 //! error control and bad input.
 
-mod common;
+use crate::common;
 
 use faer::{Mat, MatMut, mat};
 use randvib::covariance::{CovarianceSolver, Exponential, Magnus4, Stepper};
@@ -597,7 +597,7 @@ use randvib::covariance::{StdHistory, StdRecorder, stationary_covariance};
 use randvib::excitation::{IrregularityLevel, MovingInput};
 use randvib::vehicles::{PaperModel, paper_case};
 
-const PAPER_REFERENCE: &str = include_str!("reference/paper_reference.csv");
+const PAPER_REFERENCE: &str = include_str!("../reference/paper_reference.csv");
 
 /// The default tolerances of `examples/paper.rs --solver adaptive` (and of the
 /// `adaptive/paper_*` benches).
@@ -680,7 +680,7 @@ fn paper_case_adaptive_matches_independent_reference() {
 }
 
 /// The two routes to `Q_d` of a Magnus step on the paper's model at h = 0.02 s (timing only;
-/// `cargo test --release --test adaptive route_timing -- --ignored --nocapture`): the
+/// `cargo test --release --test suite adaptive:: route_timing -- --ignored --nocapture`): the
 /// structured block exponential (what `Magnus4` uses) against `Φ = e^{Ω₁₁}` plus the Lyapunov
 /// solve `Ω₁₁ X + X Ω₁₁ᵀ + Ω₁₂ = 0`, `Q_d = X − Φ X Φᵀ`.
 #[test]
@@ -1028,7 +1028,7 @@ fn fast_speed_change_adaptive_within_1e6() {
 /// 1e-6 of fixed-step Magnus-6 at h = 0.02 s. Ignored because it is expensive: the 500
 /// reference steps of n = 200 dominate, and one run took 82 s under the test profile
 /// (opt-level 2) on the shared machine at load 8 (error 6.4e-7, 73 accepted steps); run it
-/// with `cargo test --release --test adaptive ltv200 -- --ignored --nocapture`.
+/// with `cargo test --release --test suite adaptive:: ltv200 -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn ltv200_bench_problem_meets_its_tolerance() {
@@ -1059,7 +1059,7 @@ fn ltv200_bench_problem_meets_its_tolerance() {
 }
 
 /// The worst relative error of the paper's run per tolerance (to choose the example's
-/// default; `cargo test --release --test adaptive paper_rtol_scan -- --ignored --nocapture`).
+/// default; `cargo test --release --test suite adaptive:: paper_rtol_scan -- --ignored --nocapture`).
 #[test]
 #[ignore]
 fn paper_rtol_scan() {

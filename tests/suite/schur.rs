@@ -6,7 +6,7 @@ use randvib::faer::linalg::solvers::DenseSolveCore;
 use randvib::faer::{Mat, MatRef};
 use randvib::linalg::RealSchur;
 
-mod common;
+use crate::common;
 
 use common::{SplitMix as SplitMix64, fro};
 

@@ -165,7 +165,7 @@ fn modules_import_only_lower_layers_and_files_do_not_import_each_other() {
         }
         let top = module[0].clone();
         let mine = layer(&top).unwrap_or_else(|| {
-            panic!("module `{top}` is not in the layer table of tests/layers.rs")
+            panic!("module `{top}` is not in the layer table of tests/suite/layers.rs")
         });
         let text = code(&std::fs::read_to_string(file).unwrap());
         for path in paths_after(&text, "crate") {

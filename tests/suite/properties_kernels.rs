@@ -8,9 +8,9 @@
 //!
 //! Each property here failed on the kernels before balancing and scaling (the issue's
 //! known-broken cases); they now run in every `cargo test`. The long sweep:
-//! `RANDVIB_PROP_SWEEP=40 cargo test --release --test properties_kernels`.
+//! `RANDVIB_PROP_SWEEP=40 cargo test --release --test suite properties_kernels::`.
 
-mod common_props;
+use crate::common_props;
 
 use common_props::*;
 use faer::Mat;

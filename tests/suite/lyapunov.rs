@@ -7,7 +7,7 @@ use randvib::faer::linalg::solvers::DenseSolveCore;
 use randvib::faer::{Mat, MatRef};
 use randvib::lyapunov::{DIRECT_MAX, Lyapunov, LyapunovMethod, Sylvester, lyap, sylvester};
 
-mod common;
+use crate::common;
 
 use common::{SplitMix as SplitMix64, fro, kronecker_sylvester};
 

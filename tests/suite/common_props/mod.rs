@@ -1,10 +1,10 @@
-//! Shared generators and checks of the property suites (`tests/properties.rs`,
-//! `tests/properties_kernels.rs`).
+//! Shared generators and checks of the property suites (`tests/suite/properties.rs`,
+//! `tests/suite/properties_kernels.rs`).
 //!
 //! Cases are drawn from a fixed seed, so `cargo test` is reproducible; set
 //! `RANDVIB_PROP_SEED=<u64>` for another draw and `RANDVIB_PROP_SWEEP=<factor>` to multiply
 //! the number of cases (the long sweep, e.g. `RANDVIB_PROP_SWEEP=40 cargo test --release
-//! --test properties --test properties_kernels`).
+//! --test suite properties:: --test suite properties_kernels::`).
 
 #![allow(dead_code)]
 

@@ -9,14 +9,14 @@
 //!
 //! Cases the algebraic kernels are known to get wrong (badly scaled Bartels–Stewart, tiny
 //! Schur, huge-norm `expm`, the Padé degree at `‖Ah‖ ≳ 10¹¹`) live in
-//! `tests/properties_kernels.rs`; here the exponential routes are exercised up to
+//! `tests/suite/properties_kernels.rs`; here the exponential routes are exercised up to
 //! `h‖A‖ = 10¹⁰`.
 //!
-//! `cargo test --test properties` runs a fixed draw in seconds. The long sweep:
-//! `RANDVIB_PROP_SWEEP=40 cargo test --release --test properties` (cases × 40);
+//! `cargo test --test suite properties::` runs a fixed draw in seconds. The long sweep:
+//! `RANDVIB_PROP_SWEEP=40 cargo test --release --test suite properties::` (cases × 40);
 //! `RANDVIB_PROP_SEED=<u64>` draws other cases.
 
-mod common_props;
+use crate::common_props;
 
 use common_props::*;
 use faer::{Col, Mat, MatRef};

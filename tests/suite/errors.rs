@@ -1,6 +1,6 @@
 //! Every bad input to the system types, the steppers and the driver gets its typed error.
 
-mod common;
+use crate::common;
 
 use common::*;
 use faer::{Mat, MatMut, mat};

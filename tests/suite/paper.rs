@@ -12,7 +12,7 @@ use randvib::excitation::{ConstantSpeed, IrregularityLevel, MovingInput, OreB176
 use randvib::vehicles::{PaperModel, TwoMassVehicle, paper_case};
 use randvib::{OutputMap, SystemMatrices};
 
-const REFERENCE: &str = include_str!("reference/paper_reference.csv");
+const REFERENCE: &str = include_str!("../reference/paper_reference.csv");
 
 /// Reference rows (t, 7 std values) for one model and initial condition.
 fn reference(model: &str, init: &str) -> Vec<(f64, [f64; 7])> {

@@ -1,7 +1,5 @@
 //! Mean-response steppers against closed-form SDOF responses.
 
-mod common;
-
 use faer::{Col, ColMut, MatMut, mat};
 use randvib::covariance::{Schedule, TimeGrid};
 use randvib::mean::{ExponentialMean, MeanSolver, Trapezoidal, propagate_mean};

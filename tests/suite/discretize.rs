@@ -8,7 +8,7 @@ use randvib::Error;
 use randvib::discretize::Discretization;
 use randvib::linalg::expm::{Expm, expm};
 
-mod common;
+use crate::common;
 
 use common::lyapunov_kron;
 

@@ -8,7 +8,7 @@ use randvib::monte_carlo::{Ensemble, MonteCarlo, Progress, Scheme, Snapshot};
 use randvib::{Error, FnSystem, LinearSystem, OutputMap, StateSpace};
 use std::f64::consts::PI;
 
-mod common;
+use crate::common;
 
 use common::lyapunov_kron;
 

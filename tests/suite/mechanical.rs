@@ -6,7 +6,7 @@ use faer::{Mat, MatRef, mat};
 use randvib::system::{Location, MechanicalBuilder, Output, Structure};
 use randvib::{Error, LinearSystem};
 
-mod common;
+use crate::common;
 
 use common::lyapunov_kron;
 

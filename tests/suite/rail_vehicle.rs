@@ -17,8 +17,7 @@ use randvib::monte_carlo::ProfileMonteCarlo;
 use randvib::vehicles::{HalfCar, MultiAxleModel, RailVehicle, RailVehicleParameters};
 use randvib::{LinearSystem, OutputMap};
 
-mod common;
-#[path = "rail_vehicle/two_rails.rs"]
+use crate::common;
 mod two_rails;
 
 /// `σ²` of every catalogue output at constant speed `v`, from the frequency domain with the

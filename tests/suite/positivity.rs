@@ -2,7 +2,7 @@
 //! or producing one outside the positive semidefinite cone, returns a typed error naming the
 //! step; it never clamps or returns a negative variance as `Ok`.
 
-mod common;
+use crate::common;
 
 use common::oscillator;
 use faer::{Mat, mat};

@@ -1,0 +1,49 @@
+//! The integration test suite, one binary: every file of `tests/suite/` is a module, so the
+//! suite links once and shares one set of generic instantiations instead of building ~40
+//! binaries (see docs/benchmarks.md, "Build time of the quickstart"). Run one part with
+//! `cargo test --test suite <module>::`, e.g. `cargo test --test suite adaptive::`.
+//!
+//! The tests that install a counting global allocator (`alloc`, `profile_alloc`,
+//! `response_alloc`, `cascade`) and the MPI entry points (`mpi`) stay binaries of their own.
+
+mod common;
+mod common_props;
+
+mod adaptive;
+mod bad_input;
+mod comfort_filters;
+mod comfort_indices;
+mod covariance;
+mod discretize;
+mod distributed_mc;
+mod doc_math;
+mod errors;
+mod excitation;
+mod excitation_rail;
+mod interop;
+mod layers;
+mod lyapunov;
+mod mean;
+mod mechanical;
+mod monte_carlo;
+mod monte_carlo_paper;
+mod multi_point;
+mod outputs;
+mod paper;
+mod positivity;
+mod positivity_onset;
+mod properties;
+mod properties_kernels;
+mod quarter_car;
+mod rail_vehicle;
+mod response;
+mod response_envelope;
+mod response_mc;
+mod response_recorder;
+mod road;
+mod scaling;
+mod schur;
+mod stale_cache;
+mod sweep;
+mod time;
+mod vehicle;
