@@ -169,3 +169,28 @@ fn steps_allocate_nothing_after_construction() {
     assert_eq!(covariance_steps(&tv, &mut Magnus4::new(&tv).unwrap()), 0);
     assert_eq!(covariance_steps(&tv, &mut Magnus6::new(&tv).unwrap()), 0);
 }
+
+/// `WindowedPaths::run` allocates its buffers once: a run twice as long (the same paths,
+/// outputs and window) makes exactly as many allocations, on a time-varying system (a
+/// discretization and a factorization of `Q_d` every step).
+#[test]
+fn windowed_paths_allocate_nothing_per_step() {
+    use randvib::comfort::WindowedPaths;
+    let sys = paper_case(MovingInput::Exact, IrregularityLevel::Low).unwrap();
+    assert!(!sys.is_time_invariant());
+    let n = sys.state_dim();
+    let c = Mat::from_fn(2, n, |i, j| if j == 2 * i { 1.0 } else { 0.0 });
+    let run = |t_end: f64| {
+        let paths = WindowedPaths::new(0.0, t_end, 0.01, 0.5, 3).unwrap();
+        // Warm-up (per-thread scratch of the kernels), then the counted run.
+        paths.run(&sys, &c).unwrap();
+        allocations_during(|| {
+            paths.run(&sys, &c).unwrap();
+        })
+    };
+    let (short, long) = (run(1.0), run(2.0));
+    assert_eq!(
+        short, long,
+        "allocations: {short} for 100 steps, {long} for 200"
+    );
+}

@@ -165,6 +165,8 @@ impl WindowedPaths {
         let mut z = Mat::<f64>::zeros(p, np);
         let mut ynew = Mat::<f64>::zeros(n, np);
         let mut gf = vec![0.0; n];
+        // Q_d packed column-major for the factorization (reused: no allocation per step).
+        let mut q = vec![0.0; n * n];
         let mut rank = 0;
         let windows = self.steps / self.per_window;
         let mut rms = vec![vec![Vec::with_capacity(windows); p]; np];
@@ -197,7 +199,9 @@ impl WindowedPaths {
                     disc.compute(mats.a.as_ref(), mats.q.as_ref(), h)?;
                 }
                 let qd = disc.qd();
-                let q: Vec<f64> = (0..n * n).map(|idx| qd[(idx % n, idx / n)]).collect();
+                for (idx, v) in q.iter_mut().enumerate() {
+                    *v = qd[(idx % n, idx / n)];
+                }
                 rank = chol.factor(n, &q, RANK_RTOL, &mut l);
             }
             product(&mut ynew, disc.phi(), y.as_ref());
