@@ -3,14 +3,19 @@
 //! binaries (see docs/benchmarks.md, "Build time of the quickstart"). Run one part with
 //! `cargo test --test suite <module>::`, e.g. `cargo test --test suite adaptive::`.
 //!
-//! The tests that install a counting global allocator (`alloc`, `profile_alloc`,
-//! `response_alloc`, `cascade`) and the MPI entry points (`mpi`) stay binaries of their own.
+//! The suite's global allocator counts allocations per thread (`counting`), so the tests that
+//! check "no allocation per step" (`alloc`, `cascade`, `profile_alloc`, `response_alloc`) run
+//! beside the others. Only the MPI entry points (`tests/mpi.rs`, its own `main`) are a binary
+//! of their own.
 
 mod common;
 mod common_props;
+mod counting;
 
 mod adaptive;
+mod alloc;
 mod bad_input;
+mod cascade;
 mod comfort_filters;
 mod comfort_indices;
 mod covariance;
@@ -32,11 +37,13 @@ mod outputs;
 mod paper;
 mod positivity;
 mod positivity_onset;
+mod profile_alloc;
 mod properties;
 mod properties_kernels;
 mod quarter_car;
 mod rail_vehicle;
 mod response;
+mod response_alloc;
 mod response_envelope;
 mod response_mc;
 mod response_recorder;

@@ -12,35 +12,7 @@ use randvib::excitation::{
 };
 use randvib::vehicles::{HalfCar, MultiAxleModel, RailVehicle};
 use randvib::{Error, LinearSystem, StateSpace};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::time::Instant;
-
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 fn half_car<P: SpeedProfile>(speed: P) -> MultiAxleModel<P> {
     HalfCar::sedan()
@@ -211,11 +183,11 @@ fn steps_allocate_nothing() {
         for i in 0..3 {
             s.step(m, 0.01 * i as f64, 0.01, k.as_mut()).unwrap();
         }
-        let before = ALLOCATIONS.with(|c| c.get());
-        for i in 3..20 {
-            s.step(m, 0.01 * i as f64, 0.01, k.as_mut()).unwrap();
-        }
-        ALLOCATIONS.with(|c| c.get()) - before
+        crate::counting::thread_allocations(|| {
+            for i in 3..20 {
+                s.step(m, 0.01 * i as f64, 0.01, k.as_mut()).unwrap();
+            }
+        })
     }
     assert_eq!(
         count(&half_car(SinusoidalSpeed::new(25.0, 0.4, 2.0).unwrap())),

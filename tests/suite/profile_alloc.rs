@@ -1,4 +1,4 @@
-//! The profile-per-path Monte Carlo allocates nothing per step: a counting global allocator
+//! The profile-per-path Monte Carlo allocates nothing per step: the suite's counting allocator
 //! sees the same number of heap allocations for a run of 200 steps as for one of 2,000 (the
 //! work buffers are set up once per batch of paths, before its first step).
 
@@ -6,34 +6,8 @@ use faer::Mat;
 use randvib::excitation::{IrregularityLevel, OreB176, SinusoidalSpeed};
 use randvib::monte_carlo::ProfileMonteCarlo;
 use randvib::vehicles::RailVehicle;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-struct Counting;
-
-/// Allocations by every thread (the batches run on the pool's worker threads).
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator; the counter is a plain atomic.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+use crate::counting::thread_allocations;
 
 fn rail(steps: usize) -> ProfileMonteCarlo {
     let filter = OreB176::paper(IrregularityLevel::High).shaping_filter();
@@ -69,12 +43,13 @@ fn profile_monte_carlo_allocates_nothing_per_step() {
         .unwrap();
     let (short, long) = (rail(200), rail(2000));
     let count = |mc: &ProfileMonteCarlo| {
+        // `install` runs the closure on the pool's only worker, where the run's batches run
+        // too: that thread's count is the run's.
         pool.install(|| {
             // Warm-up: the pool's and the sampler's one-time set-up.
             mc.run(64, 1).unwrap();
-            let before = ALLOCATIONS.load(Ordering::Relaxed);
-            let run = mc.run(64, 1).unwrap();
-            let n = ALLOCATIONS.load(Ordering::Relaxed) - before;
+            let mut run = None;
+            let n = thread_allocations(|| run = Some(mc.run(64, 1).unwrap()));
             drop(run);
             n
         })

@@ -4,67 +4,11 @@
 use randvib::StateSpace;
 use randvib::faer::mat;
 use randvib::monte_carlo::{MonteCarlo, PathStatistics};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    /// Allocations made by this thread (const-initialised, no destructor: reading it never
-    /// allocates).
-    static THREAD_ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-    let _ = THREAD_ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-}
-
-// SAFETY: forwards to the system allocator; the counters are a plain atomic and a
-// thread-local cell.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-/// The allocation counter is global: the tests of this file take turns.
-static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn allocations(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    f();
-    ALLOCATIONS.load(Ordering::SeqCst) - before
-}
-
-/// Allocations made by the calling thread while `f` runs: other threads of the process (the
-/// test harness starting the next test, a worker of another pool) do not count.
-fn thread_allocations(f: impl FnOnce()) -> usize {
-    let before = THREAD_ALLOCATIONS.with(Cell::get);
-    f();
-    THREAD_ALLOCATIONS.with(Cell::get) - before
-}
+use crate::counting::thread_allocations;
 
 #[test]
 fn path_statistics_allocate_nothing_per_step() {
-    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let sys = StateSpace::new(
         mat![[0.0, 1.0], [-4.0, -0.2]],
         mat![[0.0], [1.0]],
@@ -116,7 +60,6 @@ fn path_statistics_allocate_nothing_per_step() {
 /// from the same start): the pre-envelope bandwidth refuses a `K` of another process.
 #[test]
 fn reliability_recorder_allocates_nothing_per_record() {
-    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     use randvib::LinearSystem;
     use randvib::covariance::{
         CrankNicolson, Schedule, TimeGrid, propagate, stationary_covariance,
@@ -170,7 +113,7 @@ fn reliability_recorder_allocates_nothing_per_record() {
         rec_st.reserve(records + 1);
         rec.record(0.0, from_rest[0].as_ref()).unwrap();
         rec_st.record(0.0, stationary[0].as_ref()).unwrap();
-        let a = allocations(|| {
+        let a = thread_allocations(|| {
             for i in 1..=records {
                 let t = i as f64 * 0.01;
                 rec.record(t, from_rest[i].as_ref()).unwrap();

@@ -1,5 +1,5 @@
-//! The per-step functions allocate nothing after construction: a counting global allocator
-//! measures every heap allocation made by this thread while steps run.
+//! The per-step functions allocate nothing after construction: the suite's counting global
+//! allocator (`counting`) measures every heap allocation made by this thread while steps run.
 
 use faer::{Col, Mat};
 use randvib::covariance::{
@@ -10,41 +10,8 @@ use randvib::mean::{ExponentialMean, MeanSolver, Trapezoidal};
 use randvib::system::series::Series;
 use randvib::vehicles::{TwoMassVehicle, paper_case};
 use randvib::{LinearSystem, SystemMatrices};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-// SAFETY: forwards to the system allocator; the counter is a plain thread-local cell.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations_during(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.with(|c| c.get());
-    f();
-    ALLOCATIONS.with(|c| c.get()) - before
-}
+use crate::counting::thread_allocations as allocations_during;
 
 fn covariance_steps<S: LinearSystem>(sys: &S, solver: &mut dyn CovarianceSolver<S>) -> usize {
     let n = sys.state_dim();
