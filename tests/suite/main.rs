@@ -1,5 +1,5 @@
 //! The integration test suite, one binary: every file of `tests/suite/` is a module, so the
-//! suite links once and shares one set of generic instantiations instead of building ~40
+//! suite links once and shares one set of generic instantiations instead of building 42
 //! binaries (see docs/benchmarks.md, "Build time of the quickstart"). Run one part with
 //! `cargo test --test suite <module>::`, e.g. `cargo test --test suite adaptive::`.
 //!

@@ -46,6 +46,8 @@ fn profile_monte_carlo_allocates_nothing_per_step() {
         // `install` runs the closure on the pool's only worker, where the run's batches run
         // too: that thread's count is the run's.
         pool.install(|| {
+            assert_eq!(rayon::current_num_threads(), 1);
+            assert_eq!(rayon::current_thread_index(), Some(0));
             // Warm-up: the pool's and the sampler's one-time set-up.
             mc.run(64, 1).unwrap();
             let mut run = None;
