@@ -60,6 +60,7 @@ pub use driver::{StdHistory, StdRecorder, output_std, propagate};
 pub use exponential::Exponential;
 pub use magnus::Magnus4;
 pub use magnus6::Magnus6;
+pub(crate) use stationary::stationary_covariance_of;
 pub use stationary::{stationary_covariance, stationary_output_covariance};
 pub use substeps::{MAX_SUBSTEPS, StartUp, SubStepRule, SubSteps};
 pub use theta::{CrankNicolson, ThetaMethod};

@@ -19,6 +19,11 @@ pub fn stationary_covariance<S: LinearSystem + ?Sized>(system: &S, t: f64) -> Re
     crate::check::finite("time t", t)?;
     let mut m = SystemMatrices::for_system(system)?;
     m.evaluate(system, t)?;
+    stationary_covariance_of(&m)
+}
+
+/// [`stationary_covariance`] of a system already evaluated into `m`.
+pub(crate) fn stationary_covariance_of(m: &SystemMatrices) -> Result<Mat<f64>> {
     // Eigenvalues of the balanced A (scale-invariant: a stable A with entries of 1e−300 is
     // stable).
     let (re, im) = crate::linalg::balance::balanced_eigenvalues("drift A(t)", m.a.as_ref())?;

@@ -1,7 +1,7 @@
 //! Level-crossing rates of a Gaussian output (Rice's formula with mean and correlation).
 
 use super::moments::OutputMoments;
-use super::special::{norm_cdf, norm_pdf};
+use super::special::{crossing_factor, norm_pdf};
 use crate::check;
 use crate::error::{Error, Result};
 
@@ -102,8 +102,9 @@ pub(crate) fn rate(m: &CrossingMoments, b: f64) -> f64 {
     if s == 0.0 {
         return front * mu.max(0.0);
     }
-    let eta = mu / s;
-    (front * (s * norm_pdf(eta) + mu * norm_cdf(eta))).max(0.0)
+    // s φ(η) + μ Φ(η) = s g(η), g = φ + ηΦ (a series near η = 0, one shared exponential
+    // beyond).
+    (front * s * crossing_factor(mu / s)).max(0.0)
 }
 
 /// Mean rate of down-crossings of level `b` (the up-crossings of `−b` by `−x`).

@@ -4,7 +4,8 @@
 use super::first_passage::{
     Barrier, Method, ResponsePoint, Start, final_survival, validate_history,
 };
-use super::hazard_levels::{HazardLevels, point_hazards, tails};
+use super::hazard_levels::{HazardLevels, HistoryPoints, tails};
+use super::hazard_passes::point_hazards;
 use super::spectral::SpectralMoments;
 use crate::check;
 use crate::error::{Error, Result};
@@ -162,8 +163,9 @@ fn stats_with(
         return Ok([zero; 2]);
     }
     let points = point_hazards(history);
+    let set = HistoryPoints::new(&points);
     let first = &history[0];
-    let tail = |b: f64| tails(&points, first, b, start);
+    let tail = |b: f64| tails(&set, first, b, start);
     let mut upper = 4.0 * scale;
     loop {
         let t = tail(upper);
@@ -185,7 +187,7 @@ fn stats_with(
                 .filter(|p| p.moments.sigma_x > 0.0)
                 .map(|p| p.moments.mean.abs())
                 .fold(0.0f64, f64::max);
-            let levels = HazardLevels::new(&points, first, start, upper, split);
+            let levels = HazardLevels::new(&set, first, start, upper, split);
             adaptive(&|b: f64| levels.tails(b), upper)
         }
     };

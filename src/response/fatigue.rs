@@ -11,6 +11,10 @@ use std::f64::consts::{PI, SQRT_2};
 pub struct SnCurve {
     k: f64,
     c: f64,
+    /// `Γ(1 + k/2)`, `Γ(1 + k)` and `√2^k`, which every damage rate needs: computed once.
+    gamma_half: f64,
+    gamma_full: f64,
+    sqrt2_k: f64,
 }
 
 impl SnCurve {
@@ -19,9 +23,13 @@ impl SnCurve {
     /// # Errors
     /// [`Error::NonPositive`] unless both are finite and `> 0`.
     pub fn new(k: f64, c: f64) -> Result<Self> {
+        let k = check::positive("S–N exponent k", k)?;
         Ok(Self {
-            k: check::positive("S–N exponent k", k)?,
+            k,
             c: check::positive("S–N constant C", c)?,
+            gamma_half: gamma(1.0 + k / 2.0),
+            gamma_full: gamma(1.0 + k),
+            sqrt2_k: SQRT_2.powf(k),
         })
     }
 
@@ -57,7 +65,7 @@ pub enum FatigueMethod {
 /// # Errors
 /// None for validated inputs (kept fallible for symmetry with the other methods).
 pub fn narrow_band(m: &SpectralMoments, sn: &SnCurve) -> Result<f64> {
-    Ok(m.zero_upcrossing_rate() * (2.0 * m.l0).sqrt().powf(sn.k) * gamma(1.0 + sn.k / 2.0) / sn.c)
+    Ok(m.zero_upcrossing_rate() * (2.0 * m.l0).sqrt().powf(sn.k) * sn.gamma_half / sn.c)
 }
 
 fn l4_of(m: &SpectralMoments, what: &'static str) -> Result<f64> {
@@ -86,8 +94,8 @@ pub fn dirlik(m: &SpectralMoments, sn: &SnCurve) -> Result<f64> {
     let d2 = (1.0 - a2 - d1 + d1 * d1) / (1.0 - r);
     let d3 = 1.0 - d1 - d2;
     let q = 1.25 * (a2 - d3 - d2 * r) / d1;
-    let bracket = d1 * q.powf(k) * gamma(1.0 + k)
-        + SQRT_2.powf(k) * gamma(1.0 + k / 2.0) * (d2 * r.abs().powf(k) + d3);
+    let bracket =
+        d1 * q.powf(k) * sn.gamma_full + sn.sqrt2_k * sn.gamma_half * (d2 * r.abs().powf(k) + d3);
     Ok(nu_p * m.l0.sqrt().powf(k) * bracket / sn.c)
 }
 
@@ -97,6 +105,15 @@ pub fn dirlik(m: &SpectralMoments, sn: &SnCurve) -> Result<f64> {
 /// # Errors
 /// [`Error::InfiniteSpectralMoment`] if `λ₄` is infinite.
 pub fn tovo_benasciutti(m: &SpectralMoments, sn: &SnCurve) -> Result<f64> {
+    Ok(tovo_benasciutti_factor(m, sn)? * narrow_band(m, sn)?)
+}
+
+/// `b + (1 − b) α₂^{k−1}`, the factor of [`tovo_benasciutti`] on the narrow-band rate (0
+/// where that rate is 0).
+///
+/// # Errors
+/// As [`tovo_benasciutti`].
+pub(crate) fn tovo_benasciutti_factor(m: &SpectralMoments, sn: &SnCurve) -> Result<f64> {
     let l4 = l4_of(m, "Tovo–Benasciutti fatigue damage")?;
     if m.l0 == 0.0 || m.l2 == 0.0 || l4 == 0.0 {
         return Ok(0.0);
@@ -109,7 +126,7 @@ pub fn tovo_benasciutti(m: &SpectralMoments, sn: &SnCurve) -> Result<f64> {
         (a1 - a2) * (1.112 * (1.0 + a1 * a2 - (a1 + a2)) * (2.11 * a2).exp() + (a1 - a2))
             / ((a2 - 1.0) * (a2 - 1.0))
     };
-    Ok((b + (1.0 - b) * a2.powf(sn.k - 1.0)) * narrow_band(m, sn)?)
+    Ok(b + (1.0 - b) * a2.powf(sn.k - 1.0))
 }
 
 /// The damage rate of `method`.

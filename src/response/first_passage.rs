@@ -96,6 +96,23 @@ pub fn hazard(p: &ResponsePoint, barrier: Barrier, method: Method) -> Result<f64
 }
 
 fn hazard_unchecked(p: &ResponsePoint, barrier: Barrier, b: f64, method: Method) -> f64 {
+    let [poisson, vanmarcke] = hazards_unchecked(p, barrier, b);
+    match method {
+        Method::Poisson => poisson,
+        Method::Vanmarcke => vanmarcke,
+    }
+}
+
+/// `[Poisson, Vanmarcke]` hazards of `barrier` at `p`, the crossing rate computed once.
+///
+/// # Errors
+/// As [`hazard`].
+pub(crate) fn hazards(p: &ResponsePoint, barrier: Barrier) -> Result<[f64; 2]> {
+    let b = barrier.level()?;
+    Ok(hazards_unchecked(p, barrier, b))
+}
+
+fn hazards_unchecked(p: &ResponsePoint, barrier: Barrier, b: f64) -> [f64; 2] {
     let m = &p.moments;
     let (nu, r, c) = match barrier {
         Barrier::Single(_) => (rate(m, b), (b - m.mean) / m.sigma_x, (2.0 * PI).sqrt()),
@@ -105,21 +122,17 @@ fn hazard_unchecked(p: &ResponsePoint, barrier: Barrier, b: f64, method: Method)
             (PI / 2.0).sqrt(),
         ),
     };
-    match method {
-        Method::Poisson => nu,
-        Method::Vanmarcke => {
-            if m.sigma_x == 0.0 || nu == 0.0 {
-                // A deterministic output or no crossings: the hazard is the rate, 0.
-                nu
-            } else if r <= 0.0 {
-                f64::INFINITY
-            } else {
-                let num = -(-c * p.q.powf(1.2) * r).exp_m1();
-                let den = -(-0.5 * r * r).exp_m1();
-                nu * num / den
-            }
-        }
-    }
+    let vanmarcke = if m.sigma_x == 0.0 || nu == 0.0 {
+        // A deterministic output or no crossings: the hazard is the rate, 0.
+        nu
+    } else if r <= 0.0 {
+        f64::INFINITY
+    } else {
+        let num = -(-c * p.q.powf(1.2) * r).exp_m1();
+        let den = -(-0.5 * r * r).exp_m1();
+        nu * num / den
+    };
+    [nu, vanmarcke]
 }
 
 /// `L₀`, the probability of starting in the safe domain.

@@ -45,144 +45,7 @@
 //! quadrature; the tests compare with a dense exact rule.
 
 use super::first_passage::{Barrier, Method, ResponsePoint, Start, start_probability};
-use super::special::crossing_factor;
-
-/// The hazards of one history point with everything that does not depend on the level `b`
-/// precomputed (the arithmetic of [`hazard`](super::hazard), except that
-/// `s φ(η) + μ Φ(η)` is `s g(η)` from [`crossing_factor`] — a series for `|η| ≤ 1/4`, one
-/// shared exponential beyond — and a zero-mean point's `1 − e^{−r²/2}` reuses the rate's
-/// Gaussian for `r ≥ 1`: the same values to within a few ulps).
-#[derive(Clone, Copy)]
-pub(super) struct PointHazard {
-    /// The trapezoidal weight of the point in `∫ h dt` over the history.
-    w: f64,
-    mean: f64,
-    mean_rate: f64,
-    sigma_x: f64,
-    inv_sigma: f64,
-    /// `ρ σ_ẋ`, `σ_ẋ √(1 − ρ²)`.
-    k: f64,
-    s: f64,
-    /// `√(π/2) q^{1.2}` (double barrier).
-    cq: f64,
-}
-
-/// The points of a history with their trapezoidal weights `(t_{i+1} − t_{i−1})/2` (half
-/// steps at the ends), so that `Σ wᵢ h(b, tᵢ)` is the trapezoidal `∫ h(b, t) dt`.
-pub(super) fn point_hazards(history: &[ResponsePoint]) -> Vec<PointHazard> {
-    let n = history.len();
-    (0..n)
-        .map(|i| {
-            let before = if i > 0 {
-                history[i].t - history[i - 1].t
-            } else {
-                0.0
-            };
-            let after = if i + 1 < n {
-                history[i + 1].t - history[i].t
-            } else {
-                0.0
-            };
-            PointHazard::new(&history[i], 0.5 * (before + after))
-        })
-        .collect()
-}
-
-impl PointHazard {
-    fn new(p: &ResponsePoint, w: f64) -> Self {
-        let m = &p.moments;
-        Self {
-            w,
-            mean: m.mean,
-            mean_rate: m.mean_rate,
-            sigma_x: m.sigma_x,
-            inv_sigma: if m.sigma_x > 0.0 {
-                1.0 / m.sigma_x
-            } else {
-                0.0
-            },
-            k: m.rho * m.sigma_dx,
-            s: m.sigma_dx * (1.0 - m.rho * m.rho).max(0.0).sqrt(),
-            cq: (std::f64::consts::PI / 2.0).sqrt() * p.q.powf(1.2),
-        }
-    }
-
-    /// `ν⁺` of level `b` for mean `m` and mean rate `md` (as `crossing::rate`, with
-    /// `s φ(η) + μ Φ(η) = s g(η)` from [`crossing_factor`]), and `e^{−u²/2}`,
-    /// `u = (b − m)/σ_x`.
-    #[inline]
-    fn rate(&self, b: f64, m: f64, md: f64) -> (f64, f64) {
-        let u = (b - m) / self.sigma_x;
-        let mu = md + self.k * u;
-        let gauss = (-0.5 * u * u).exp();
-        let front = gauss / (2.0 * std::f64::consts::PI).sqrt() / self.sigma_x;
-        if front == 0.0 {
-            return (0.0, gauss);
-        }
-        if self.s == 0.0 {
-            return (front * mu.max(0.0), gauss);
-        }
-        (
-            (front * self.s * crossing_factor(mu / self.s)).max(0.0),
-            gauss,
-        )
-    }
-
-    /// The double-barrier hazards `[Poisson, Vanmarcke]` of level `b`.
-    #[inline]
-    fn hazards(&self, b: f64) -> [f64; 2] {
-        if self.sigma_x == 0.0 {
-            return [0.0; 2];
-        }
-        // A zero-mean point crosses ±b alike: ν(b) + ν(−b) = 2ν(b) exactly; its `r` is `u`,
-        // and `e^{−r²/2}` is the rate's Gaussian.
-        let (nu, gauss) = if self.mean == 0.0 && self.mean_rate == 0.0 {
-            let (nu, gauss) = self.rate(b, 0.0, 0.0);
-            (2.0 * nu, Some(gauss))
-        } else {
-            (
-                self.rate(b, self.mean, self.mean_rate).0
-                    + self.rate(b, -self.mean, -self.mean_rate).0,
-                None,
-            )
-        };
-        let r = (b - self.mean.abs()) * self.inv_sigma;
-        let v = if nu == 0.0 {
-            0.0
-        } else if r <= 0.0 {
-            f64::INFINITY
-        } else {
-            // 1 − e^{−r²/2}: from the Gaussian where it is at most e^{−1/2} (no
-            // cancellation beyond a factor 2.6), else by expm1.
-            let den = match gauss {
-                Some(g) if r >= 1.0 => 1.0 - g,
-                _ => -(-0.5 * r * r).exp_m1(),
-            };
-            nu * (-(-self.cq * r).exp_m1()) / den
-        };
-        [nu, v]
-    }
-}
-
-/// Beyond this integrated hazard `F < e^{−40} < 2^{−54}`, so `1 − F` is 1 in double
-/// precision and the rest of the history cannot change it.
-const HAZARD_SATURATED: f64 = 40.0;
-
-/// The integrated hazards `H(b) = ∫ h(b, t) dt` (trapezoidal over the history) of both
-/// methods in one pass; with `stop`, the pass ends once both exceed [`HAZARD_SATURATED`]
-/// (the values returned are then lower bounds, and the flag is set).
-fn integrated(points: &[PointHazard], b: f64, stop: bool) -> ([f64; 2], bool) {
-    let mut integral = [0.0f64; 2];
-    for p in points {
-        let h = p.hazards(b);
-        integral[0] += p.w * h[0];
-        integral[1] += p.w * h[1];
-        if stop && integral[0] > HAZARD_SATURATED && integral[1] > HAZARD_SATURATED {
-            return (integral, true);
-        }
-    }
-    (integral, false)
-}
+use super::hazard_passes::{HAZARD_SATURATED, HazardSet, PointHazard};
 
 /// `L₀(b)` of both methods.
 fn start_both(first: &ResponsePoint, b: f64, start: Start) -> [f64; 2] {
@@ -192,12 +55,12 @@ fn start_both(first: &ResponsePoint, b: f64, start: Start) -> [f64; 2] {
 
 /// `1 − F(b)` for both methods in one pass over the history.
 pub(super) fn tails(
-    points: &[PointHazard],
+    points: &HistoryPoints,
     first: &ResponsePoint,
     b: f64,
     start: Start,
 ) -> [f64; 2] {
-    let (integral, saturated) = integrated(points, b, true);
+    let (integral, saturated) = points.integrated(b, true);
     if saturated {
         return [1.0, 1.0];
     }
@@ -240,9 +103,7 @@ struct Panel {
 
 /// The interpolant over `[0, U]`.
 pub(super) struct HazardLevels<'a> {
-    points: &'a [PointHazard],
-    /// The narrow points, whose hazards are added exactly at every level.
-    narrow: Vec<PointHazard>,
+    points: &'a HistoryPoints,
     first: &'a ResponsePoint,
     start: Start,
     panels: Vec<Panel>,
@@ -372,18 +233,54 @@ fn partition(points: &[PointHazard]) -> (Vec<PointHazard>, Vec<PointHazard>) {
     (narrow, broad)
 }
 
+/// A history's points for the passes: the narrow ones (see [`partition`]) and the rest,
+/// each a [`HazardSet`].
+pub(super) struct HistoryPoints {
+    narrow: HazardSet,
+    broad: HazardSet,
+    #[cfg(test)]
+    narrow_len: usize,
+}
+
+impl HistoryPoints {
+    pub(super) fn new(points: &[PointHazard]) -> Self {
+        let (narrow, broad) = partition(points);
+        Self {
+            #[cfg(test)]
+            narrow_len: narrow.len(),
+            narrow: HazardSet::new(&narrow),
+            broad: HazardSet::new(&broad),
+        }
+    }
+
+    /// The integrated hazards of all points at `b` (as [`HazardSet::integrated`]).
+    fn integrated(&self, b: f64, stop: bool) -> ([f64; 2], bool) {
+        let (mut v, saturated) = self.broad.integrated(b, stop);
+        if saturated {
+            return (v, true);
+        }
+        let (w, _) = self.narrow.integrated(b, false);
+        v[0] += w[0];
+        v[1] += w[1];
+        (
+            v,
+            stop && v[0] > HAZARD_SATURATED && v[1] > HAZARD_SATURATED,
+        )
+    }
+}
+
 impl<'a> HazardLevels<'a> {
     /// Builds the interpolant over `[0, upper]`; `split` (Vanmarcke's `max |m|`) is a panel
     /// boundary when it lies inside.
     pub(super) fn new(
-        points: &'a [PointHazard],
+        points: &'a HistoryPoints,
         first: &'a ResponsePoint,
         start: Start,
         upper: f64,
         split: f64,
     ) -> Self {
         let basis = Basis::new();
-        let (narrow, broad) = partition(points);
+        let broad = &points.broad;
         let split = if split > 0.0 && split < upper {
             split
         } else {
@@ -412,7 +309,7 @@ impl<'a> HazardLevels<'a> {
             let mut h = [[0.0; NODES]; 2];
             let mut stopped = [false; NODES];
             for k in 0..NODES {
-                let (v, s) = integrated(&broad, nodes[k], true);
+                let (v, s) = broad.integrated(nodes[k], true);
                 h[0][k] = v[0];
                 h[1][k] = v[1];
                 stopped[k] = s;
@@ -425,7 +322,7 @@ impl<'a> HazardLevels<'a> {
                 // are to be interpolated.
                 for k in 0..NODES {
                     if stopped[k] {
-                        let (v, _) = integrated(&broad, nodes[k], false);
+                        let (v, _) = broad.integrated(nodes[k], false);
                         h[0][k] = v[0];
                         h[1][k] = v[1];
                         passes += 1;
@@ -454,7 +351,6 @@ impl<'a> HazardLevels<'a> {
         panels.sort_by(|p, q| p.a.total_cmp(&q.a));
         Self {
             points,
-            narrow,
             first,
             start,
             panels,
@@ -475,7 +371,7 @@ impl<'a> HazardLevels<'a> {
         };
         let x = ((2.0 * b - panel.a - panel.c) / (panel.c - panel.a)).clamp(-1.0, 1.0);
         let l0 = start_both(self.first, b, self.start);
-        let (narrow, _) = integrated(&self.narrow, b, false);
+        let (narrow, _) = self.points.narrow.integrated(b, false);
         [0, 1].map(|m| match pieces[m] {
             Piece::Saturated => 1.0,
             Piece::Negligible => 1.0 - l0[m] * (-narrow[m]).exp(),
@@ -501,6 +397,7 @@ impl<'a> HazardLevels<'a> {
 mod tests {
     use super::*;
     use crate::response::CrossingMoments;
+    use crate::response::hazard_passes::point_hazards;
 
     /// Chebyshev interpolation reproduces a quadratic (log H of a stationary Poisson history)
     /// to round-off, and its estimate is then at round-off too.
@@ -554,12 +451,13 @@ mod tests {
                 .fold(0.0f64, f64::max);
             for start in [Start::Rest, Start::Stationary] {
                 let upper = 12.0;
-                let levels = HazardLevels::new(&points, &hist[0], start, upper, split);
+                let set = HistoryPoints::new(&points);
+                let levels = HazardLevels::new(&set, &hist[0], start, upper, split);
                 let mut worst = 0.0f64;
                 for i in 0..=3000 {
                     let b = upper * i as f64 / 3000.0;
                     let fast = levels.tails(b);
-                    let exact = tails(&points, &hist[0], b, start);
+                    let exact = tails(&set, &hist[0], b, start);
                     for m in 0..2 {
                         worst = worst.max((fast[m] - exact[m]).abs());
                     }
@@ -568,7 +466,7 @@ mod tests {
                     "{name} {start:?}: worst {worst:.1e}, {} passes, {} exact panels, {} narrow points",
                     levels.passes,
                     levels.exact_panels(),
-                    levels.narrow.len()
+                    set.narrow_len
                 );
                 assert!(
                     worst <= 64.0 * INTERPOLATION_TOLERANCE,

@@ -144,6 +144,7 @@ mod extremes;
 mod fatigue;
 mod first_passage;
 mod hazard_levels;
+mod hazard_passes;
 mod moments;
 pub mod paths;
 mod pre_envelope;

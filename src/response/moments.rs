@@ -48,29 +48,49 @@ fn fd_step(t: f64) -> f64 {
 }
 
 /// Relative feedthrough of `row` into the noise: `√(row Q rowᵀ) / √(Σ_j (Σ_i |row_i B_ij|)² W_jj)`.
-pub(crate) fn feedthrough(row: &[f64], m: &SystemMatrices) -> f64 {
-    let n = row.len();
-    let mut num = 0.0;
-    for i in 0..n {
-        for j in 0..n {
-            num += row[i] * m.q[(i, j)] * row[j];
+pub(crate) fn feedthrough(row: &[f64], b: MatRef<'_, f64>, w: MatRef<'_, f64>) -> f64 {
+    let nb = b.ncols();
+    // `c B` (on the stack for up to SMALL_NOISE inputs) and `Σ_i |c_i B_ij|`.
+    let dot = |j: usize| -> f64 { (0..row.len()).map(|i| row[i] * b[(i, j)]).sum() };
+    let mut cb = [0.0f64; SMALL_NOISE];
+    let mut den = 0.0;
+    for j in 0..nb {
+        let aj: f64 = (0..row.len()).map(|i| (row[i] * b[(i, j)]).abs()).sum();
+        den += aj * aj * w[(j, j)];
+        if j < SMALL_NOISE {
+            cb[j] = dot(j);
         }
     }
-    let mut den = 0.0;
-    for j in 0..m.b.ncols() {
-        let a: f64 = (0..n).map(|i| (row[i] * m.b[(i, j)]).abs()).sum();
-        den += a * a * m.w[(j, j)];
-    }
     if den <= 0.0 {
-        0.0
-    } else {
-        num.max(0.0).sqrt() / den.sqrt()
+        return 0.0;
     }
+    // c Q cᵀ = (c B) W (c B)ᵀ: O(n m + m²) instead of the O(n²) of Q.
+    let at = |j: usize| if j < SMALL_NOISE { cb[j] } else { dot(j) };
+    let mut num = 0.0;
+    for j in 0..nb {
+        let cj = at(j);
+        num += cj * (0..nb).map(|l| w[(l, j)] * at(l)).sum::<f64>();
+    }
+    num.max(0.0).sqrt() / den.sqrt()
 }
+
+/// Up to this many noise inputs [`feedthrough`] keeps `c B` on the stack (beyond, the
+/// further entries are recomputed where needed).
+const SMALL_NOISE: usize = 8;
 
 /// `out = row · a`.
 fn row_times_into(row: &[f64], a: MatRef<'_, f64>, out: &mut [f64]) {
     let n = row.len();
+    if let Some(ac) = a.try_as_col_major() {
+        for (j, o) in out.iter_mut().enumerate().take(n) {
+            *o = row
+                .iter()
+                .zip(ac.col(j).as_slice())
+                .map(|(r, v)| r * v)
+                .sum();
+        }
+        return;
+    }
     for (j, o) in out.iter_mut().enumerate().take(n) {
         *o = (0..n).map(|i| row[i] * a[(i, j)]).sum();
     }
@@ -83,8 +103,12 @@ fn row_times_into(row: &[f64], a: MatRef<'_, f64>, out: &mut [f64]) {
 /// evaluate the system once, not once per output.
 #[derive(Clone, Debug)]
 pub(crate) struct RowsWorkspace {
-    m: SystemMatrices,
-    /// The time `m` and `f` hold (`None`: nothing valid).
+    /// `A(t)` and `B(t)` (not `Q = B W Bᵀ`: the rows need only `B` and `W`).
+    a: Mat<f64>,
+    b: Mat<f64>,
+    /// The noise intensity (time-invariant), read and validated once.
+    w: Mat<f64>,
+    /// The time `a`, `b` and `f` hold (`None`: nothing valid).
     m_at: Option<f64>,
     /// `A(t + h)`, `A(t − h)` and the `t` they were taken around.
     a_plus: Mat<f64>,
@@ -105,8 +129,12 @@ impl RowsWorkspace {
         O: OutputMap + ?Sized,
     {
         let n = system.state_dim();
+        // Validates W (symmetric positive semidefinite, finite) once.
+        let m = SystemMatrices::for_system(system)?;
         Ok(Self {
-            m: SystemMatrices::for_system(system)?,
+            a: Mat::zeros(n, n),
+            b: Mat::zeros(n, system.noise_dim()),
+            w: m.w,
             m_at: None,
             a_plus: Mat::zeros(n, n),
             a_minus: Mat::zeros(n, n),
@@ -126,9 +154,15 @@ impl RowsWorkspace {
             return Ok(());
         }
         self.m_at = None;
-        self.m.evaluate(system, t)?;
+        system.drift_into(t, self.a.as_mut());
+        finite_at("drift A(t)", t, self.a.as_ref())?;
+        system.diffusion_into(t, self.b.as_mut());
+        finite_at("diffusion B(t)", t, self.b.as_ref())?;
         self.f.fill(0.0);
-        system.forcing_into(t, self.f.as_mut());
+        if system.has_forcing() {
+            system.forcing_into(t, self.f.as_mut());
+            finite_at("forcing f(t)", t, self.f.as_ref().as_mat())?;
+        }
         self.m_at = Some(t);
         Ok(())
     }
@@ -269,7 +303,7 @@ impl OutputRows {
         }
         self.cf = (0..n).map(|j| self.c[j] * ws.f[j]).sum();
         self.t = t;
-        let ft1 = feedthrough(&self.c, &ws.m);
+        let ft1 = feedthrough(&self.c, ws.b.as_ref(), ws.w.as_ref());
         if ft1 > FEEDTHROUGH_RTOL {
             let e = Error::NoDerivative {
                 what: "output derivative ẋ = (c A + ċ) y",
@@ -282,20 +316,20 @@ impl OutputRows {
         }
         let mut d1 = take_row(&mut self.d1, n);
         if constant {
-            row_times_into(&self.c, ws.m.a.as_ref(), &mut d1);
+            row_times_into(&self.c, ws.a.as_ref(), &mut d1);
         } else {
             first_row_into(
                 outputs,
                 index,
                 t,
-                ws.m.a.as_ref(),
+                ws.a.as_ref(),
                 &mut ws.cmat,
                 &mut ws.plus,
                 &mut ws.minus,
                 &mut d1,
             );
         }
-        let ft2 = feedthrough(&d1, &ws.m);
+        let ft2 = feedthrough(&d1, ws.b.as_ref(), ws.w.as_ref());
         if ft2 > FEEDTHROUGH_RTOL {
             self.d2 = Err(Error::NoDerivative {
                 what: "output second derivative ẍ = (d₁ A + ḋ₁) y",
@@ -304,7 +338,7 @@ impl OutputRows {
             });
         } else {
             let mut d2 = take_row(&mut self.d2, n);
-            row_times_into(&d1, ws.m.a.as_ref(), &mut d2);
+            row_times_into(&d1, ws.a.as_ref(), &mut d2);
             if !(outputs.is_output_constant() && system.is_time_invariant()) {
                 let h = fd_step(t);
                 let r = ws.drift_around(system, t);
@@ -478,6 +512,17 @@ fn correlation_roundoff(
 /// `u K vᵀ`.
 pub(crate) fn quad(u: &[f64], k: MatRef<'_, f64>, v: &[f64]) -> f64 {
     let n = u.len();
+    // Σ_j v_j (Σ_i u_i K_ij): down the columns, contiguous in a column-major K.
+    if let Some(kc) = k.try_as_col_major() {
+        let mut s = 0.0;
+        for j in 0..n {
+            if v[j] != 0.0 {
+                let r: f64 = u.iter().zip(kc.col(j).as_slice()).map(|(a, b)| a * b).sum();
+                s += v[j] * r;
+            }
+        }
+        return s;
+    }
     let mut s = 0.0;
     for i in 0..n {
         if u[i] != 0.0 {

@@ -49,8 +49,8 @@
 use super::crossing::{CrossingMoments, up_crossing_rate};
 use super::envelope::{ENVELOPE_RATIO_ALLOWANCE, Site, bandwidth};
 use super::extremes::{ExtremeStats, max_abs_stats_both};
-use super::fatigue::{FatigueMethod, SnCurve, damage_rate};
-use super::first_passage::{Barrier, Method, ResponsePoint, Start, first_passage, hazard};
+use super::fatigue::{SnCurve, dirlik, narrow_band, tovo_benasciutti_factor};
+use super::first_passage::{Barrier, Method, ResponsePoint, Start, first_passage, hazards};
 use super::moments::variance;
 use super::moments::{OutputRows, RowsWorkspace};
 use super::pre_envelope::{EnvelopeStart, PreEnvelope};
@@ -231,33 +231,37 @@ impl DamagePoint {
         })
     }
 
-    /// The damage rate of `method` at this time, and whether it is the narrow-band fallback;
-    /// `None` if the method needs an infinite `λ₄`.
-    fn rate(&self, sn: &SnCurve, method: FatigueMethod) -> Result<Option<(f64, bool)>> {
+    /// The damage rates `[narrow band, Dirlik, Tovo–Benasciutti]` at this time, each with
+    /// whether it is the narrow-band fallback; `None` for a method that needs an infinite
+    /// `λ₄`. The narrow-band rate is computed once (Tovo–Benasciutti is a factor on it).
+    fn rates(&self, sn: &SnCurve) -> Result<DamageRates> {
         let m = &self.moments;
         if m.l0 == 0.0 || m.l2 == 0.0 {
-            return Ok(Some((0.0, false)));
+            return Ok([Some((0.0, false)); 3]);
         }
-        if method == FatigueMethod::NarrowBand {
-            return Ok(Some((damage_rate(m, sn, method)?, false)));
-        }
+        let nb = narrow_band(m, sn)?;
         let Some(l4) = self.l4 else {
-            return Ok(None);
+            return Ok([Some((nb, false)), None, None]);
         };
         if !self.spectral {
-            return Ok(Some((damage_rate(m, sn, FatigueMethod::NarrowBand)?, true)));
+            return Ok([Some((nb, false)), Some((nb, true)), Some((nb, true))]);
         }
         let full = SpectralMoments::new(m.l0, m.l1, m.l2, Some(l4))?;
-        let d = damage_rate(&full, sn, method)?;
-        if !d.is_finite() || d < 0.0 {
+        let dk = dirlik(&full, sn)?;
+        let tb = tovo_benasciutti_factor(&full, sn)? * nb;
+        if !(dk.is_finite() && dk >= 0.0 && tb.is_finite() && tb >= 0.0) {
             return Err(Error::InvalidModel {
                 what: "quasi-stationary fatigue damage rate (not finite or negative for spectral moments)",
                 hint: "the moments are at the edge of the method's range (α₁ = α₂); use the narrow-band damage for this output",
             });
         }
-        Ok(Some((d, false)))
+        Ok([Some((nb, false)), Some((dk, false)), Some((tb, false))])
     }
 }
+
+/// Per method `[narrow band, Dirlik, Tovo–Benasciutti]`: the rate and whether it is the
+/// narrow-band fallback, `None` where the method is unavailable.
+type DamageRates = [Option<(f64, bool)>; 3];
 
 /// The table of a run, one [`ReliabilityResult`] per request.
 #[derive(Clone, Debug, PartialEq)]
@@ -560,10 +564,7 @@ where
                 }
             };
             let p = ResponsePoint::new(t, cm, q)?;
-            let haz = [
-                hazard(&p, st.req.barrier, Method::Poisson)?,
-                hazard(&p, st.req.barrier, Method::Vanmarcke)?,
-            ];
+            let haz = hazards(&p, st.req.barrier)?;
             match st.points.last() {
                 None => {
                     if st.req.start == Start::Stationary {
@@ -630,17 +631,11 @@ where
             let mut damage_fallback = [None; 3];
             let damage_fallback_times = st.spectra.iter().filter(|p| !p.spectral).count();
             if let Some(sn) = st.req.sn {
-                for (i, method) in [
-                    FatigueMethod::NarrowBand,
-                    FatigueMethod::Dirlik,
-                    FatigueMethod::TovoBenasciutti,
-                ]
-                .into_iter()
-                .enumerate()
+                for (i, part) in integrate_damage(&st.points, &st.spectra, &sn)?
+                    .into_iter()
+                    .enumerate()
                 {
-                    if let Some((total, fallback)) =
-                        integrate_damage(&st.points, &st.spectra, &sn, method)?
-                    {
+                    if let Some((total, fallback)) = part {
                         damage[i] = Some(total);
                         damage_fallback[i] = Some(fallback);
                     }
@@ -667,30 +662,42 @@ impl State {
 }
 
 /// `∫ d(t) dt` (trapezoidal) and the part of it from the fallback times (see
-/// [`ReliabilityResult::damage_fallback`]); a deterministic instant (`λ₀ = 0` or `λ₂ = 0`)
-/// has rate 0; `None` where the method needs an infinite `λ₄`.
+/// [`ReliabilityResult::damage_fallback`]) of `[narrow band, Dirlik, Tovo–Benasciutti]`, in
+/// one pass; a deterministic instant (`λ₀ = 0` or `λ₂ = 0`) has rate 0; `None` for a method
+/// that needs an infinite `λ₄`.
 fn integrate_damage(
     points: &[ResponsePoint],
     spectra: &[DamagePoint],
     sn: &SnCurve,
-    method: FatigueMethod,
-) -> Result<Option<(f64, f64)>> {
-    let mut total = 0.0;
-    let mut fallback = 0.0;
-    let mut prev: Option<(f64, f64, bool)> = None;
+) -> Result<[Option<(f64, f64)>; 3]> {
+    let mut sums = [Some((0.0, 0.0)); 3];
+    let mut prev: Option<(f64, DamageRates)> = None;
     for (p, s) in points.iter().zip(spectra) {
-        let Some((d, fell_back)) = s.rate(sn, method)? else {
-            return Ok(None);
-        };
-        if let Some((t0, d0, fell_back0)) = prev {
+        let rates = s.rates(sn)?;
+        if let Some((t0, rates0)) = prev {
             let half = 0.5 * (p.t - t0);
-            total += half * (d + d0);
-            let part = |on: bool, rate: f64| if on { rate } else { 0.0 };
-            fallback += half * (part(fell_back, d) + part(fell_back0, d0));
+            for i in 0..3 {
+                sums[i] = match (sums[i], rates[i], rates0[i]) {
+                    (Some((total, fallback)), Some((d, fell_back)), Some((d0, fell_back0))) => {
+                        let part = |on: bool, rate: f64| if on { rate } else { 0.0 };
+                        Some((
+                            total + half * (d + d0),
+                            fallback + half * (part(fell_back, d) + part(fell_back0, d0)),
+                        ))
+                    }
+                    _ => None,
+                };
+            }
+        } else {
+            for i in 0..3 {
+                if rates[i].is_none() {
+                    sums[i] = None;
+                }
+            }
         }
-        prev = Some((p.t, d, fell_back));
+        prev = Some((p.t, rates));
     }
-    Ok(Some((total, fallback)))
+    Ok(sums)
 }
 
 /// How far the output variances `λ₀ = c K cᵀ` and `λ₂ = d₁ K d₁ᵀ` of the caller's `K` may

@@ -33,6 +33,19 @@ pub(crate) fn norm_pdf_cdf(x: f64) -> (f64, f64) {
     (pdf, cdf)
 }
 
+/// The Maclaurin coefficients `c_m = (−1)^m/(2^m m! (2m + 1)(2m + 2))`, `m = 0 … 7`, of
+/// `√(2π) g(η) = 1 + √(2π) η/2 + Σ c_m η^{2m+2}` (`g = φ + ηΦ`, from `g'' = φ`).
+pub(crate) const CROSSING_SERIES: [f64; 8] = [
+    0.5,
+    -1.0 / 24.0,
+    1.0 / 240.0,
+    -1.0 / 2688.0,
+    1.0 / 34560.0,
+    -1.0 / 506880.0,
+    1.0 / 8386560.0,
+    -1.0 / 154828800.0,
+];
+
 /// `g(η) = φ(η) + η Φ(η)`, the factor of the crossing rate `ν⁺ = φ(u)/σ_x · s g(μ/s)`
 /// (`s φ(η) + μ Φ(η) = s g(η)` for `η = μ/s`). For `|η| ≤ 1/4` by its Maclaurin series:
 /// `g'' = φ`, so `g = η/2 + φ(0) Σ_k c_k η^{2k}` with `c₀ = 1`,
@@ -41,16 +54,7 @@ pub(crate) fn norm_pdf_cdf(x: f64) -> (f64, f64) {
 /// [`norm_pdf_cdf`]. A nearly stationary output has `ρ ≈ 0`, so `η = ρ u/√(1 − ρ²)` is
 /// small at every level: no exponential, no `erfc`.
 pub(crate) fn crossing_factor(eta: f64) -> f64 {
-    const C: [f64; 8] = [
-        0.5,
-        -1.0 / 24.0,
-        1.0 / 240.0,
-        -1.0 / 2688.0,
-        1.0 / 34560.0,
-        -1.0 / 506880.0,
-        1.0 / 8386560.0,
-        -1.0 / 154828800.0,
-    ];
+    const C: [f64; 8] = CROSSING_SERIES;
     if eta.abs() <= 0.25 {
         let e2 = eta * eta;
         let mut sum = 0.0;
@@ -63,6 +67,17 @@ pub(crate) fn crossing_factor(eta: f64) -> f64 {
         pdf + eta * cdf
     }
 }
+
+/// `1/(2n + 1)` for `n = 1, 2, …`.
+const INV_ODD: [f64; 96] = {
+    let mut a = [0.0; 96];
+    let mut i = 0;
+    while i < 96 {
+        a[i] = 1.0 / (2 * i + 3) as f64;
+        i += 1;
+    }
+    a
+};
 
 /// Complementary error function: the positive-term Maclaurin series of `erf` below 2.5,
 /// Lentz's continued fraction above (relative error near 1e-15 in both ranges).
@@ -80,10 +95,17 @@ fn erfc_with(x: f64, exp_minus_x2: f64) -> f64 {
         let x2 = x * x;
         let mut term = x;
         let mut sum = x;
-        let mut n = 0.0;
+        // term_n = term_{n−1} 2x²/(2n + 1), with the reciprocals from a table (no division in
+        // the loop: 25–60 terms for 1 ≤ x < 2.5).
+        let two_x2 = 2.0 * x2;
+        let mut n = 0;
         while term > 1e-17 * sum {
-            n += 1.0;
-            term *= 2.0 * x2 / (2.0 * n + 1.0);
+            n += 1;
+            let inv = match INV_ODD.get(n - 1) {
+                Some(&v) => v,
+                None => 1.0 / (2 * n + 1) as f64,
+            };
+            term *= two_x2 * inv;
             sum += term;
         }
         1.0 - 2.0 / PI.sqrt() * exp_minus_x2 * sum

@@ -2,7 +2,7 @@
 //! time.
 
 use super::moments::{FEEDTHROUGH_RTOL, feedthrough, variance};
-use crate::covariance::stationary_covariance;
+use crate::covariance::stationary_covariance_of;
 use crate::error::{Error, Result};
 use crate::{LinearSystem, SystemMatrices, check};
 use faer::{Mat, c64};
@@ -243,7 +243,7 @@ pub fn output_psd<S: LinearSystem + ?Sized>(
 /// defective, [`Error::NoConvergence`] if the eigen-decomposition fails,
 /// [`Error::InvalidVariance`] (output 0) if `λ₀`, `λ₂` or `λ₄` (quadratic forms of the
 /// stationary covariance) is NaN, infinite or negative beyond the round-off
-/// `8 n ε Σ|u_i K_ij u_j|` (within it, 0), and the errors of [`stationary_covariance`].
+/// `8 n ε Σ|u_i K_ij u_j|` (within it, 0), and the errors of [`stationary_covariance`](crate::covariance::stationary_covariance).
 pub fn spectral_moments<S: LinearSystem + ?Sized>(
     system: &S,
     t: f64,
@@ -278,12 +278,12 @@ impl FrozenSpectra {
     /// The analysis of `system` frozen at `t`.
     ///
     /// # Errors
-    /// The system's evaluation errors and those of [`stationary_covariance`].
+    /// The system's evaluation errors and those of [`stationary_covariance`](crate::covariance::stationary_covariance).
     pub(crate) fn new<S: LinearSystem + ?Sized>(system: &S, t: f64) -> Result<Self> {
         check::finite("time t", t)?;
         let mut m = SystemMatrices::for_system(system)?;
         m.evaluate(system, t)?;
-        let k = stationary_covariance(system, t)?;
+        let k = stationary_covariance_of(&m)?;
         let basis = lambda1_basis(&m);
         Ok(Self { t, m, k, basis })
     }
@@ -296,7 +296,7 @@ impl FrozenSpectra {
     /// The spectral moments of the output row `c` (errors as [`spectral_moments`]).
     pub(crate) fn moments(&self, c: &[f64]) -> Result<SpectralMoments> {
         let (m, t) = (&self.m, self.t);
-        let ft = feedthrough(c, m);
+        let ft = feedthrough(c, m.b.as_ref(), m.w.as_ref());
         if ft > FEEDTHROUGH_RTOL {
             return Err(Error::NoDerivative {
                 what: "spectral moments λ₁, λ₂ of the output (ẋ = c A y)",
@@ -317,7 +317,7 @@ impl FrozenSpectra {
         let k = self.k.as_ref();
         let l0 = variance(c, k, 0, t)?;
         let l2 = variance(&d1, k, 0, t)?;
-        let l4 = if feedthrough(&d1, m) <= FEEDTHROUGH_RTOL {
+        let l4 = if feedthrough(&d1, m.b.as_ref(), m.w.as_ref()) <= FEEDTHROUGH_RTOL {
             Some(variance(&d2, k, 0, t)?)
         } else {
             None
