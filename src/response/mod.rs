@@ -143,6 +143,7 @@ mod envelope;
 mod extremes;
 mod fatigue;
 mod first_passage;
+mod frozen_bandwidth;
 mod hazard_levels;
 mod hazard_passes;
 mod moments;
@@ -170,7 +171,7 @@ pub use paths::{
 pub use pre_envelope::{EnvelopeStart, PreEnvelope};
 pub use rainflow::{Cycle, Rainflow, miner_damage, rainflow};
 pub use recorder::{
-    Bandwidth, ENVELOPE_VARIANCE_TOLERANCE, ReliabilityRecorder, ReliabilityRequest,
-    ReliabilityResult, ReliabilitySeries, ReliabilityTable,
+    Bandwidth, ENVELOPE_VARIANCE_TOLERANCE, FROZEN_BANDWIDTH_TOLERANCE, ReliabilityRecorder,
+    ReliabilityRequest, ReliabilityResult, ReliabilitySeries, ReliabilityTable,
 };
 pub use spectral::{SpectralMoments, frequency_response, output_psd, spectral_moments};

@@ -11,10 +11,12 @@
 //! Bandwidth: [`Bandwidth::Envelope`] takes the non-stationary `q(t) = √(1 − λ₁²/(λ₀λ₂))`
 //! with `λ₁ = c C d₁ᵀ` from the pre-envelope covariance `C(t)` ([`PreEnvelope`], advanced
 //! between recorded times, shared by every request) and `λ₀ = σ_x²`, `λ₂ = σ_ẋ²` from `K(t)`;
-//! [`Bandwidth::Frozen`] the stationary `q` of the system frozen at `t` (one Lyapunov solve
-//! and one eigen-decomposition per recorded time, shared by all requests, once for a constant
-//! system; it ignores the
-//! build-up: from rest `q(t)` is larger while the response builds up);
+//! [`Bandwidth::Frozen`] the stationary `q` of the system frozen at `t` (a Lyapunov solve and
+//! an eigen-decomposition per analysis, shared by all requests, once for a constant system,
+//! interpolated between adaptively placed analyses within [`FROZEN_BANDWIDTH_TOLERANCE`] for
+//! a time-varying one; it ignores the build-up: from rest `q(t)` is larger while the
+//! response builds up); [`Bandwidth::FrozenWithin`] the same under a tolerance of the
+//! caller's (0: one analysis at every recorded time);
 //! [`Bandwidth::Fixed`] a given value.
 //!
 //! Under [`Bandwidth::Envelope`] `q(t)` mixes the caller's `K(t)` with the recorder's own
@@ -51,10 +53,11 @@ use super::envelope::{ENVELOPE_RATIO_ALLOWANCE, Site, bandwidth};
 use super::extremes::{ExtremeStats, max_abs_stats_both};
 use super::fatigue::{SnCurve, dirlik, narrow_band, tovo_benasciutti_factor};
 use super::first_passage::{Barrier, Method, ResponsePoint, Start, first_passage, hazards};
+use super::frozen_bandwidth::FrozenBandwidth;
 use super::moments::variance;
 use super::moments::{OutputRows, RowsWorkspace};
 use super::pre_envelope::{EnvelopeStart, PreEnvelope};
-use super::spectral::{FrozenSpectra, SpectralMoments};
+use super::spectral::SpectralMoments;
 use crate::check;
 use crate::covariance::{CovarianceSolver, Exponential, stationary_covariance};
 use crate::error::{Error, Result};
@@ -67,8 +70,17 @@ use std::io::Write;
 pub enum Bandwidth {
     /// A fixed `q ∈ [0, 1]`.
     Fixed(f64),
-    /// The stationary `q` of the system frozen at each recorded time.
+    /// The stationary `q` of the system frozen at each recorded time, within
+    /// [`FROZEN_BANDWIDTH_TOLERANCE`]: [`FrozenWithin`](Self::FrozenWithin) with that
+    /// tolerance.
     Frozen,
+    /// The stationary `q` of the system frozen at each recorded time, interpolated (piecewise
+    /// quadratic) between analyses placed so that each panel's estimated interpolation error
+    /// is at most this absolute tolerance on `q` (`≥ 0`; 0: one analysis at every recorded
+    /// time). Panels end at the system's breakpoints; a recorded time the tolerance does not
+    /// let a panel reach is analysed itself. Requests sharing a recorder share the analyses,
+    /// under the smallest of their tolerances.
+    FrozenWithin(f64),
     /// The non-stationary `q(t)` from the pre-envelope covariance ([`PreEnvelope`]), advanced
     /// in steps of at most `max_step` over runs of up to `horizon` seconds. The recorded `K`
     /// must be the covariance of the same system from the same start (rest, or stationary
@@ -144,8 +156,6 @@ struct State {
     integral: [f64; 2],
     hazard: [f64; 2],
     rows: Option<OutputRows>,
-    /// `q` of a constant system under [`Bandwidth::Frozen`], computed once.
-    frozen_q: Option<f64>,
 }
 
 /// The rows of the time table of one request.
@@ -268,7 +278,15 @@ type DamageRates = [Option<(f64, bool)>; 3];
 pub struct ReliabilityTable {
     /// In request order.
     pub results: Vec<ReliabilityResult>,
+    /// How many times the frozen system was analysed for the [`Bandwidth::Frozen`] and
+    /// [`Bandwidth::FrozenWithin`] requests (0 without them).
+    pub frozen_analyses: usize,
 }
+
+/// The absolute tolerance on `q` of [`Bandwidth::Frozen`] (see
+/// [`Bandwidth::FrozenWithin`]). Vanmarcke's hazard moves by at most about `1.2 δq/q`
+/// relative for an error `δq`, far below the approximation's own error.
+pub const FROZEN_BANDWIDTH_TOLERANCE: f64 = 1e-4;
 
 impl ReliabilityTable {
     /// Writes the table over time as CSV, one line per (request, time):
@@ -369,9 +387,9 @@ pub struct ReliabilityRecorder<'a, S: ?Sized, O: ?Sized> {
     /// The system evaluations behind the output rows, shared by the requests: one per
     /// recorded time, not one per request.
     ws: Option<RowsWorkspace>,
-    /// The frozen system's stationary analysis at the last recorded time
-    /// ([`Bandwidth::Frozen`]), shared by the requests.
-    frozen: Option<FrozenSpectra>,
+    /// The frozen bandwidth of the [`Bandwidth::Frozen`] and [`Bandwidth::FrozenWithin`]
+    /// requests, shared by them.
+    frozen: Option<FrozenBandwidth>,
 }
 
 impl<'a, S, O> ReliabilityRecorder<'a, S, O>
@@ -411,6 +429,9 @@ where
                     max: 1.0,
                 });
             }
+            if let Bandwidth::FrozenWithin(tol) = req.bandwidth {
+                check::non_negative("frozen bandwidth tolerance", tol)?;
+            }
             if let Bandwidth::Envelope { max_step, horizon } = req.bandwidth {
                 check::finite("envelope max_step", max_step)?;
                 check::positive("envelope max_step", max_step)?;
@@ -425,19 +446,35 @@ where
                 integral: [0.0; 2],
                 hazard: [0.0; 2],
                 rows: None,
-                frozen_q: None,
             });
         }
         let n = states.len();
+        let constant = system.is_time_invariant() && outputs.is_output_constant();
+        let tolerance = states
+            .iter()
+            .filter_map(|st| frozen_tolerance(st.req.bandwidth))
+            .reduce(f64::min);
+        let frozen = tolerance.map(|tol| {
+            FrozenBandwidth::new(
+                system,
+                outputs.output_dim(),
+                states
+                    .iter()
+                    .filter(|st| frozen_tolerance(st.req.bandwidth).is_some())
+                    .map(|st| st.req.output),
+                tol,
+                constant,
+            )
+        });
         Ok(Self {
             system,
             outputs,
             states,
             series: vec![ReliabilitySeries::default(); n],
             error: None,
-            constant: system.is_time_invariant() && outputs.is_output_constant(),
+            constant,
             envelopes: [None, None],
-            frozen: None,
+            frozen,
             ws: None,
         })
     }
@@ -530,21 +567,13 @@ where
             let cm = CrossingMoments::with_mean(&m, mean, mean_rate);
             let q = match st.req.bandwidth {
                 Bandwidth::Fixed(q) => q,
-                Bandwidth::Frozen => match st.frozen_q {
-                    Some(q) => q,
-                    None => {
-                        // One analysis of the frozen system per recorded time, shared by
-                        // every request.
-                        let analysis = match &mut self.frozen {
-                            Some(a) if a.time() == t => a,
-                            slot => slot.insert(FrozenSpectra::new(self.system, t)?),
-                        };
-                        let q = analysis.moments(&rows.c)?.q();
-                        if self.constant {
-                            st.frozen_q = Some(q);
-                        }
-                        q
+                Bandwidth::Frozen | Bandwidth::FrozenWithin(_) => match &mut self.frozen {
+                    // Shared by every frozen request: the first one at `t` does the work.
+                    Some(frozen) => {
+                        frozen.at(self.system, self.outputs, t)?;
+                        frozen.q(st.req.output)
                     }
+                    None => unreachable!("a frozen request has the shared frozen bandwidth"),
                 },
                 Bandwidth::Envelope { max_step, horizon } => {
                     let slot = usize::from(st.req.start == Start::Stationary);
@@ -623,6 +652,7 @@ where
         if let Some(e) = self.error {
             return Err(e);
         }
+        let frozen_analyses = self.frozen.as_ref().map_or(0, FrozenBandwidth::analyses);
         let mut results = Vec::with_capacity(self.states.len());
         for (st, series) in self.states.into_iter().zip(self.series) {
             let start = st.start();
@@ -651,7 +681,19 @@ where
                 damage_fallback,
             });
         }
-        Ok(ReliabilityTable { results })
+        Ok(ReliabilityTable {
+            results,
+            frozen_analyses,
+        })
+    }
+}
+
+/// The tolerance of a frozen bandwidth rule, `None` for the others.
+fn frozen_tolerance(bandwidth: Bandwidth) -> Option<f64> {
+    match bandwidth {
+        Bandwidth::Frozen => Some(FROZEN_BANDWIDTH_TOLERANCE),
+        Bandwidth::FrozenWithin(tol) => Some(tol),
+        _ => None,
     }
 }
 

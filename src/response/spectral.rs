@@ -288,11 +288,6 @@ impl FrozenSpectra {
         Ok(Self { t, m, k, basis })
     }
 
-    /// The time of the analysis.
-    pub(crate) fn time(&self) -> f64 {
-        self.t
-    }
-
     /// The spectral moments of the output row `c` (errors as [`spectral_moments`]).
     pub(crate) fn moments(&self, c: &[f64]) -> Result<SpectralMoments> {
         let (m, t) = (&self.m, self.t);

@@ -46,6 +46,7 @@ mod rail_vehicle;
 mod response;
 mod response_alloc;
 mod response_envelope;
+mod response_frozen;
 mod response_mc;
 mod response_recorder;
 mod road;
