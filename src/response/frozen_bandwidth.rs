@@ -17,7 +17,8 @@
 //!   tolerance; `q` at a recorded time inside it is then the quadratic through the three
 //!   nodes of its half, whose error is about `e/8` (half the width, third order).
 //! * A rejected panel is halved: its nodes `a, a + h/4, m` are the new panel's `a, m, b`
-//!   (two new analyses). An accepted one sets the next width `h · min(2, 0.9 (τ/e)^{1/3})`.
+//!   (two new analyses). An accepted one sets the next width `h · min(4, 0.9 (τ/e)^{1/3})`. The first panel
+//!   spans sixteen record spacings.
 //! * When the next recorded time lies beyond the width the tolerance allows (sparse records,
 //!   or `q` varying fast), or beyond the next breakpoint, or an analysis ahead of it fails,
 //!   the recorder analyses the system at the recorded time itself, exactly as with `τ = 0`;
@@ -29,6 +30,12 @@ use super::spectral::FrozenSpectra;
 use crate::error::Result;
 use crate::system::{LinearSystem, OutputMap};
 use faer::Mat;
+
+/// The first panel's width in record spacings.
+const FIRST_WIDTH: f64 = 16.0;
+
+/// The largest growth of the width from one accepted panel to the next.
+const MAX_GROWTH: f64 = 4.0;
 
 /// `q` of every frozen output at one time.
 struct Node {
@@ -138,8 +145,8 @@ impl FrozenBandwidth {
                 return Ok(());
             }
             if self.width == 0.0 {
-                // The second record: start from eight record spacings.
-                self.width = 8.0 * (t - a);
+                // The second record: start from sixteen record spacings.
+                self.width = FIRST_WIDTH * (t - a);
             }
             let mut end = a + self.width;
             let next = self.breakpoints.partition_point(|&bp| bp <= a);
@@ -201,9 +208,9 @@ impl FrozenBandwidth {
         }
         if error <= self.tolerance {
             let growth = if error == 0.0 {
-                2.0
+                MAX_GROWTH
             } else {
-                (0.9 * (self.tolerance / error).cbrt()).min(2.0)
+                (0.9 * (self.tolerance / error).cbrt()).min(MAX_GROWTH)
             };
             self.width = h * growth;
             self.panel.push(start);

@@ -136,8 +136,23 @@ impl SystemMatrices {
     }
 }
 
+/// The exponent bits of an `f64`: all set for an infinity or a NaN.
+const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+
 /// Every entry of the matrix `m`, evaluated at time `t`, must be finite.
 pub(crate) fn finite_at(what: &'static str, t: f64, m: faer::MatRef<'_, f64>) -> Result<()> {
+    // The common case, every entry finite, in one branch-free pass per column (an integer
+    // AND reduction the compiler vectorizes); the entry is located only on failure.
+    let all_finite = (0..m.ncols()).all(|j| match m.col(j).try_as_col_major() {
+        Some(col) => col
+            .as_slice()
+            .iter()
+            .fold(true, |ok, v| ok & (v.to_bits() & EXPONENT != EXPONENT)),
+        None => false,
+    });
+    if all_finite {
+        return Ok(());
+    }
     for j in 0..m.ncols() {
         for i in 0..m.nrows() {
             let value = m[(i, j)];

@@ -24,14 +24,65 @@ fn rows(sys: &PaperModel) -> Mat<f64> {
 
 fn main() {
     let what = std::env::args().nth(1).unwrap();
+    if what == "wall" {
+        let rounds: usize = std::env::args().nth(2).unwrap().parse().unwrap();
+        let t_end: f64 = std::env::args().nth(3).unwrap().parse().unwrap();
+        wall(rounds, t_end);
+        return;
+    }
     let t_end: f64 = std::env::args().nth(2).unwrap().parse().unwrap();
+    run(&what, t_end);
+}
+
+/// Wall time, paired: every round times the plain propagation and each recorder once (the
+/// order rotated from round to round), so each ratio compares runs made under the same load;
+/// prints the median time of each workload and the median and quartiles of the ratios.
+fn wall(rounds: usize, t_end: f64) {
+    let works = ["cov", "rec_fixed", "rec_frozen"];
+    let mut times = vec![Vec::new(); works.len()];
+    for r in 0..rounds {
+        for j in 0..works.len() {
+            let w = (r + j) % works.len();
+            let start = std::time::Instant::now();
+            run(works[w], t_end);
+            times[w].push(start.elapsed().as_secs_f64());
+        }
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        (v[v.len() / 4], v[v.len() / 2], v[(3 * v.len()) / 4])
+    };
+    for (w, name) in works.iter().enumerate() {
+        let (_, m, _) = median(&mut times[w].clone());
+        let line = if w == 0 {
+            String::new()
+        } else {
+            let mut ratios: Vec<f64> = times[w]
+                .iter()
+                .zip(&times[0])
+                .map(|(a, b)| a / b - 1.0)
+                .collect();
+            let (lo, mid, hi) = median(&mut ratios);
+            format!(
+                "  added: median {:+.1} % (quartiles {:+.1} %, {:+.1} %)",
+                100.0 * mid,
+                100.0 * lo,
+                100.0 * hi
+            )
+        };
+        eprintln!("{name:>10} {t_end} s: median {:.2} ms over {rounds} rounds{line}", 1e3 * m);
+    }
+}
+
+/// Runs one workload (prints its result, so that nothing is optimized away).
+fn run(what: &str, t_end: f64) {
     let sys = paper_case(MovingInput::Exact, IrregularityLevel::High).unwrap();
     let out = rows(&sys);
     let n = sys.state_dim();
     let grid = TimeGrid::spanning(0.0, t_end, 1e-3).unwrap();
     let schedule = Schedule::EverySteps(10);
     let sn = SnCurve::new(5.0, 1e24).unwrap();
-    let bandwidth = match what.as_str() {
+    let bandwidth = match what {
         "rec_fixed" => Some(Bandwidth::Fixed(0.5)),
         "rec_frozen" => Some(Bandwidth::Frozen),
         "rec_envelope" => Some(Bandwidth::Envelope {
@@ -45,7 +96,7 @@ fn main() {
         _ => None,
     };
     let mut k = Mat::<f64>::zeros(n, n);
-    match (what.as_str(), bandwidth) {
+    match (what, bandwidth) {
         ("cov", _) => {
             let mut acc = 0.0;
             propagate(
