@@ -17,7 +17,8 @@
 //!   tolerance; `q` at a recorded time inside it is then the quadratic through the three
 //!   nodes of its half, whose error is about `e/8` (half the width, third order).
 //! * A rejected panel is halved: its nodes `a, a + h/4, m` are the new panel's `a, m, b`
-//!   (two new analyses). An accepted one sets the next width `h · min(4, 0.9 (τ/e)^{1/3})`. The first panel
+//!   (two new analyses); where the error predicts a smaller width, `h · 0.9 (τ/e)^{1/3}`,
+//!   that one. An accepted one sets the next width `h · min(4, 0.9 (τ/e)^{1/3})`. The first panel
 //!   spans sixteen record spacings.
 //! * When the next recorded time lies beyond the width the tolerance allows (sparse records,
 //!   or `q` varying fast), or beyond the next breakpoint, or an analysis ahead of it fails,
@@ -216,7 +217,10 @@ impl FrozenBandwidth {
             self.panel.push(start);
             self.panel.extend(nodes);
         } else {
-            self.width = 0.5 * h;
+            // Halved, or less where the error predicts it (third order): far beyond the
+            // tolerance, the next records are analysed themselves until the width has grown
+            // back to their spacing, instead of a rejected panel at every record.
+            self.width = h * (0.9 * (self.tolerance / error).cbrt()).min(0.5);
             nodes.truncate(2);
             self.spare = nodes;
             self.panel.push(start);

@@ -142,6 +142,17 @@ fn frozen_q_falls_back_to_the_records_where_q_varies_fast() {
     let c = mat![[1.0, 0.0]];
     let table = run(&osc, &c, Bandwidth::FrozenWithin(1e-9), 0.7, 60);
     assert_eq!(worst_error(&osc, &c, &table), 0.0);
+    // The rejected panels that find this out cost a bounded share more than an analysis at
+    // every record.
+    eprintln!(
+        "oscillator every 0.7 s, tolerance 1e-9: {} analyses for 61 records",
+        table.frozen_analyses
+    );
+    assert!(
+        table.frozen_analyses <= 61 + 61 / 2,
+        "{}",
+        table.frozen_analyses
+    );
     // Densely recorded, the same tolerance is met by interpolation.
     let table = run(&osc, &c, Bandwidth::FrozenWithin(1e-6), 0.01, 2000);
     let worst = worst_error(&osc, &c, &table);

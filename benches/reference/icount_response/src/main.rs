@@ -38,7 +38,7 @@ fn main() {
 /// order rotated from round to round), so each ratio compares runs made under the same load;
 /// prints the median time of each workload and the median and quartiles of the ratios.
 fn wall(rounds: usize, t_end: f64) {
-    let works = ["cov", "rec_fixed", "rec_frozen"];
+    let works = ["cov", "rec_fixed", "rec_frozen", "rec_frozen_every"];
     let mut times = vec![Vec::new(); works.len()];
     for r in 0..rounds {
         for j in 0..works.len() {
@@ -85,6 +85,7 @@ fn run(what: &str, t_end: f64) {
     let bandwidth = match what {
         "rec_fixed" => Some(Bandwidth::Fixed(0.5)),
         "rec_frozen" => Some(Bandwidth::Frozen),
+        "rec_frozen_every" => Some(Bandwidth::FrozenWithin(0.0)),
         "rec_envelope" => Some(Bandwidth::Envelope {
             max_step: 1e-3,
             horizon: t_end,
@@ -132,7 +133,16 @@ fn run(what: &str, t_end: f64) {
                 return;
             }
             let table = rec.finish().unwrap();
-            println!("{}", table.results[0].max_vanmarcke.mean);
+            let r = &table.results;
+            println!(
+                "E[max] Vanmarcke {:.15e} {:.15e}, P_f Vanmarcke {:.15e} {:.15e}, damage TB {:.15e}, frozen analyses {}",
+                r[0].max_vanmarcke.mean,
+                r[1].max_vanmarcke.mean,
+                r[0].series.pf_vanmarcke.last().unwrap(),
+                r[1].series.pf_vanmarcke.last().unwrap(),
+                r[1].damage[2].unwrap(),
+                table.frozen_analyses
+            );
         }
         ("mc" | "mc_stats", _) => {
             let mut mc = MonteCarlo::new(0.0, t_end, 2e-3, 256).unwrap().with_seed(1);
