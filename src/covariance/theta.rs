@@ -234,8 +234,7 @@ impl ThetaMethod {
         guard::check_output(scheme_name(theta), t, h, &self.next)?;
         if solved {
             // The Stein path has checked every entry of K₁ for finiteness.
-            let mut k = k;
-            k.copy_from(&self.next);
+            crate::linalg::small::copy_mat(k, self.next.as_ref());
         } else if let Some((row, col, value)) = kernels::store_checked(k, &self.next) {
             return Err(Error::NonFinite {
                 what: "covariance K after a θ-method step",

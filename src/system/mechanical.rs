@@ -775,13 +775,11 @@ impl DrivenSystem for Structure {
     }
 
     fn drift_into(&self, _t: f64, a: MatMut<'_, f64>) {
-        let mut a = a;
-        a.copy_from(self.a());
+        crate::linalg::small::copy_mat(a, self.a());
     }
 
     fn input_matrix_into(&self, _t: f64, e: MatMut<'_, f64>) {
-        let mut e = e;
-        e.copy_from(self.e());
+        crate::linalg::small::copy_mat(e, self.e());
     }
 
     fn is_time_invariant(&self) -> bool {
