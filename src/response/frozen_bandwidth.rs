@@ -172,8 +172,8 @@ impl FrozenBandwidth {
 
     /// Builds and tests the panel from the current panel's last node to `end`: accepted, it
     /// becomes the current panel; rejected, the start node stays as a one-node panel with
-    /// half the width, its first nodes kept for the halved panel (the caller's loop tries
-    /// again). `false` if an analysis ahead failed.
+    /// at most half the width, its first nodes kept for the halved panel (the caller's loop
+    /// tries again). `false` if an analysis ahead failed.
     fn try_panel<S, O>(&mut self, system: &S, outputs: &O, end: f64) -> bool
     where
         S: LinearSystem + ?Sized,
