@@ -19,7 +19,7 @@
 //! * A rejected panel is halved: its nodes `a, a + h/4, m` are the new panel's `a, m, b`
 //!   (two new analyses); where the error predicts a smaller width, `h · 0.9 (τ/e)^{1/3}`,
 //!   that one. An accepted one sets the next width `h · min(4, 0.9 (τ/e)^{1/3})`. The first panel
-//!   spans sixteen record spacings.
+//!   spans sixty-four record spacings.
 //! * When the next recorded time lies beyond the width the tolerance allows (sparse records,
 //!   or `q` varying fast), or beyond the next breakpoint, or an analysis ahead of it fails,
 //!   the recorder analyses the system at the recorded time itself, exactly as with `τ = 0`;
@@ -33,7 +33,7 @@ use crate::system::{LinearSystem, OutputMap};
 use faer::Mat;
 
 /// The first panel's width in record spacings.
-const FIRST_WIDTH: f64 = 16.0;
+const FIRST_WIDTH: f64 = 64.0;
 
 /// The largest growth of the width from one accepted panel to the next.
 const MAX_GROWTH: f64 = 4.0;
@@ -146,7 +146,7 @@ impl FrozenBandwidth {
                 return Ok(());
             }
             if self.width == 0.0 {
-                // The second record: start from sixteen record spacings.
+                // The second record: start from sixty-four record spacings.
                 self.width = FIRST_WIDTH * (t - a);
             }
             let mut end = a + self.width;
