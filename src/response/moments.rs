@@ -50,31 +50,31 @@ fn fd_step(t: f64) -> f64 {
 /// Relative feedthrough of `row` into the noise: `√(row Q rowᵀ) / √(Σ_j (Σ_i |row_i B_ij|)² W_jj)`.
 pub(crate) fn feedthrough(row: &[f64], b: MatRef<'_, f64>, w: MatRef<'_, f64>) -> f64 {
     let nb = b.ncols();
-    // `c B` (on the stack for up to SMALL_NOISE inputs) and `Σ_i |c_i B_ij|`, over the
-    // contiguous columns of `B` where it has them.
-    let dot = |j: usize| -> f64 {
-        match b.col(j).try_as_col_major() {
-            Some(col) => row.iter().zip(col.as_slice()).map(|(r, v)| r * v).sum(),
-            None => (0..row.len()).map(|i| row[i] * b[(i, j)]).sum(),
-        }
-    };
-    let abs_dot = |j: usize| -> f64 {
+    // `(c B)_j` and `Σ_i |c_i B_ij|` in one pass over column `j` (contiguous where `B`
+    // has contiguous columns); `c B` kept on the stack for up to SMALL_NOISE inputs.
+    let column = |j: usize| -> (f64, f64) {
+        let (mut dot, mut abs) = (0.0, 0.0);
+        let mut add = |r: f64, v: f64| {
+            dot += r * v;
+            abs += (r * v).abs();
+        };
         match b.col(j).try_as_col_major() {
             Some(col) => row
                 .iter()
                 .zip(col.as_slice())
-                .map(|(r, v)| (r * v).abs())
-                .sum(),
-            None => (0..row.len()).map(|i| (row[i] * b[(i, j)]).abs()).sum(),
+                .for_each(|(&r, &v)| add(r, v)),
+            None => (0..row.len()).for_each(|i| add(row[i], b[(i, j)])),
         }
+        (dot, abs)
     };
+    let dot = |j: usize| column(j).0;
     let mut cb = [0.0f64; SMALL_NOISE];
     let mut den = 0.0;
     for j in 0..nb {
-        let aj = abs_dot(j);
+        let (cj, aj) = column(j);
         den += aj * aj * w[(j, j)];
         if j < SMALL_NOISE {
-            cb[j] = dot(j);
+            cb[j] = cj;
         }
     }
     if den <= 0.0 {

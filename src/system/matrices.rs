@@ -153,21 +153,16 @@ pub(crate) fn finite_at(what: &'static str, t: f64, m: faer::MatRef<'_, f64>) ->
     if all_finite {
         return Ok(());
     }
-    for j in 0..m.ncols() {
-        for i in 0..m.nrows() {
-            let value = m[(i, j)];
-            if !value.is_finite() {
-                return Err(crate::Error::SystemNotFinite {
-                    what,
-                    t,
-                    row: i,
-                    col: j,
-                    value,
-                });
-            }
-        }
+    match crate::linalg::small::sym::first_non_finite(m) {
+        Some((row, col, value)) => Err(crate::Error::SystemNotFinite {
+            what,
+            t,
+            row,
+            col,
+            value,
+        }),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// The identity of a system object, to key caches that are valid for one system only (its
