@@ -386,6 +386,37 @@ impl<P: SpeedProfile> LinearSystem for ProfileInput<P> {
     fn breakpoints(&self) -> Vec<f64> {
         self.speed.kinks().to_vec()
     }
+
+    /// `Ȧ = v̇ F` (exact input), `Ȧᵢⱼ = (1 + i − j) v^{i−j} v̇ mᵢⱼ` (frozen input), with
+    /// `v̇` the profile's [`acceleration`](SpeedProfile::acceleration).
+    fn drift_rate_into(&self, t: f64, a_dot: MatMut<'_, f64>) -> bool {
+        let mut a_dot = a_dot;
+        let (v, dv) = (self.speed.speed(t), self.speed.acceleration(t));
+        let n = self.filter.order();
+        match self.model {
+            MovingInput::Exact => {
+                let f = self.filter.f();
+                for j in 0..n {
+                    for i in 0..n {
+                        a_dot[(i, j)] = dv * f[(i, j)];
+                    }
+                }
+            }
+            MovingInput::Frozen => {
+                for j in 0..n {
+                    for i in 0..n {
+                        let power = 1 + i as i32 - j as i32;
+                        a_dot[(i, j)] = if power == 0 {
+                            0.0
+                        } else {
+                            f64::from(power) * v.powi(power - 1) * dv * self.m[(i, j)]
+                        };
+                    }
+                }
+            }
+        }
+        true
+    }
 }
 
 impl<P: SpeedProfile> OutputMap for ProfileInput<P> {
@@ -428,5 +459,18 @@ impl<P: SpeedProfile> OutputMap for ProfileInput<P> {
     /// `u` always; `u̇` only for a differentiable profile ([`ProfileInput::has_slope`]).
     fn output_defined(&self, index: usize) -> bool {
         index == Self::U || (index == Self::U_DOT && self.slope_defined)
+    }
+
+    /// Zero but for the exact input's slope row, `v̇ s`.
+    fn output_rate_into(&self, t: f64, c_dot: MatMut<'_, f64>) -> bool {
+        let mut c_dot = c_dot;
+        c_dot.fill(0.0);
+        if self.model == MovingInput::Exact && self.slope_defined {
+            let dv = self.speed.acceleration(t);
+            for (j, &sj) in self.slope.iter().enumerate() {
+                c_dot[(1, j)] = dv * sj;
+            }
+        }
+        true
     }
 }

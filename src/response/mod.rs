@@ -35,8 +35,11 @@
 //! $$ \sigma_x^2 = c K c^\mathsf T, \quad \sigma_{\dot x}^2 = d_1 K d_1^\mathsf T, \quad
 //!    \rho = \frac{c K d_1^\mathsf T}{\sigma_x \sigma_{\dot x}}, \quad
 //!    m = c\\, m_y, \quad \dot m = d_1 m_y + c f, $$
-//! and, when also `d₁ B = 0`, `d₂ = d₁ A + ḋ₁`, `σ_ẍ² = d₂ K d₂ᵀ`. Derivatives of a
-//! time-dependent `c(t)` or `A(t)` are central differences; for constant ones the rows are exact.
+//! and, when also `d₁ B = 0`, `d₂ = d₁ A + ḋ₁`, `σ_ẍ² = d₂ K d₂ᵀ`. For a constant `c`,
+//! `ḋ₁ = c Ȧ` with the system's own
+//! [`drift_rate_into`](crate::LinearSystem::drift_rate_into) where it provides one (the
+//! crate's moving inputs and vehicles do); otherwise derivatives of a time-dependent `c(t)` or
+//! `A(t)` are central differences. For constant ones the rows are exact.
 //!
 //! ## Stationary spectral moments ([`spectral_moments`], [`output_psd`])
 //! Frozen at `t`, with `H_c(ω) = c (iωI − A)^{-1} B`, the two-sided PSD (per rad/s) is

@@ -112,8 +112,9 @@ fn row_times_into(row: &[f64], a: MatRef<'_, f64>, out: &mut [f64]) {
     }
 }
 
-/// Scratch space of [`OutputRows::refresh`]: the system at one time, the drift at the
-/// finite-difference neighbours `t ± h`, the output map, the forcing and four rows; built
+/// Scratch space of [`OutputRows::refresh`]: the system at one time, its drift rate `Ȧ(t)`,
+/// the drift at the finite-difference neighbours `t ± h` (for a system that does not provide
+/// `Ȧ`, or a map that varies), the output map, the forcing and four rows; built
 /// once, so refreshing the rows allocates nothing. The evaluations are kept with the time
 /// they belong to: the rows of several outputs at one time (one workspace shared by them)
 /// evaluate the system once, not once per output.
@@ -130,6 +131,9 @@ pub(crate) struct RowsWorkspace {
     a_plus: Mat<f64>,
     a_minus: Mat<f64>,
     a_pm_at: Option<f64>,
+    /// `Ȧ(t)` (the system's own or by central differences) and the `t` it belongs to.
+    a_dot: Mat<f64>,
+    a_dot_at: Option<f64>,
     cmat: Mat<f64>,
     f: Col<f64>,
     plus: Vec<f64>,
@@ -155,6 +159,8 @@ impl RowsWorkspace {
             a_plus: Mat::zeros(n, n),
             a_minus: Mat::zeros(n, n),
             a_pm_at: None,
+            a_dot: Mat::zeros(n, n),
+            a_dot_at: None,
             cmat: Mat::zeros(outputs.output_dim(), n),
             f: Col::zeros(n),
             plus: vec![0.0; n],
@@ -195,6 +201,30 @@ impl RowsWorkspace {
         system.drift_into(t - h, self.a_minus.as_mut());
         finite_at("drift A(t)", t - h, self.a_minus.as_ref())?;
         self.a_pm_at = Some(t);
+        Ok(())
+    }
+
+    /// `Ȧ(t)`: the system's [`drift_rate_into`](LinearSystem::drift_rate_into) where it
+    /// provides one, else `(A(t + h) − A(t − h))/(2h)` (evaluated unless already held for
+    /// this `t`).
+    fn drift_rate<S: LinearSystem + ?Sized>(&mut self, system: &S, t: f64) -> Result<()> {
+        if self.a_dot_at == Some(t) {
+            return Ok(());
+        }
+        self.a_dot_at = None;
+        if system.drift_rate_into(t, self.a_dot.as_mut()) {
+            finite_at("drift rate Ȧ(t)", t, self.a_dot.as_ref())?;
+        } else {
+            self.drift_around(system, t)?;
+            let h = fd_step(t);
+            let n = self.a_dot.nrows();
+            for j in 0..n {
+                for i in 0..n {
+                    self.a_dot[(i, j)] = (self.a_plus[(i, j)] - self.a_minus[(i, j)]) / (2.0 * h);
+                }
+            }
+        }
+        self.a_dot_at = Some(t);
         Ok(())
     }
 }
@@ -248,9 +278,11 @@ fn take_row(slot: &mut Result<Vec<f64>>, n: usize) -> Vec<f64> {
 
 impl OutputRows {
     /// The rows of output `index` of `outputs` (a constant matrix or any [`OutputMap`]) for
-    /// `system` at time `t`. Time derivatives of `c(t)` and `A(t)` are taken by central
-    /// differences (step `10⁻⁴ max(1, |t|)`, error `O(h²)`) only when the map or the system is
-    /// not constant; for constant ones the rows are exact.
+    /// `system` at time `t`. For a constant map, `ḋ₁ = c Ȧ` with the system's
+    /// [`drift_rate_into`](LinearSystem::drift_rate_into) where it provides one. Otherwise
+    /// time derivatives of `c(t)` and `A(t)` are taken by central differences (step
+    /// `10⁻⁴ max(1, |t|)`, error `O(h²)`) only when the map or the system is not constant;
+    /// for constant ones the rows are exact.
     ///
     /// # Errors
     /// [`Error::OutOfRange`] for an `index` beyond the outputs,
@@ -356,13 +388,17 @@ impl OutputRows {
             let mut d2 = take_row(&mut self.d2, n);
             row_times_into(&d1, ws.a.as_ref(), &mut d2);
             if !(outputs.is_output_constant() && system.is_time_invariant()) {
-                let h = fd_step(t);
-                let r = ws.drift_around(system, t);
-                if r.is_ok() {
-                    if constant {
-                        row_times_into(&self.c, ws.a_plus.as_ref(), &mut ws.plus2);
-                        row_times_into(&self.c, ws.a_minus.as_ref(), &mut ws.minus2);
-                    } else {
+                // ḋ₁ = c Ȧ for a constant map; else (d₁(t + h) − d₁(t − h))/(2h).
+                let r = if constant {
+                    ws.drift_rate(system, t).map(|()| {
+                        row_times_into(&self.c, ws.a_dot.as_ref(), &mut ws.plus2);
+                        for j in 0..n {
+                            d2[j] += ws.plus2[j];
+                        }
+                    })
+                } else {
+                    let h = fd_step(t);
+                    ws.drift_around(system, t).map(|()| {
                         first_row_into(
                             outputs,
                             index,
@@ -383,11 +419,11 @@ impl OutputRows {
                             &mut ws.minus,
                             &mut ws.minus2,
                         );
-                    }
-                    for j in 0..n {
-                        d2[j] += (ws.plus2[j] - ws.minus2[j]) / (2.0 * h);
-                    }
-                }
+                        for j in 0..n {
+                            d2[j] += (ws.plus2[j] - ws.minus2[j]) / (2.0 * h);
+                        }
+                    })
+                };
                 self.d2 = Ok(d2);
                 self.d1 = Ok(d1);
                 return r;

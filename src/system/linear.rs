@@ -10,7 +10,8 @@ use faer::{ColMut, Mat, MatMut};
 /// methods are infallible: validate parameters in your constructor. Steppers check their own
 /// results for non-finite values, so a NaN that slips through is reported, not returned.
 ///
-/// Optional capabilities have defaults: no forcing, time-varying.
+/// Optional capabilities have defaults: no forcing, time-varying, no breakpoints, and `Ȧ(t)` not
+/// provided (zeros for a time-invariant system).
 pub trait LinearSystem {
     /// Dimension `n` of the state `y`.
     fn state_dim(&self) -> usize;
@@ -54,6 +55,27 @@ pub trait LinearSystem {
     fn breakpoints(&self) -> Vec<f64> {
         Vec::new()
     }
+
+    /// Writes the time derivative `Ȧ(t) = dA/dt` (`n × n`) into `a_dot` and returns `true`,
+    /// or returns `false` (leaving `a_dot` unspecified) when the system does not provide it;
+    /// callers that need `Ȧ` (the second derivative of an output, for the spectral moment
+    /// `λ₄` of the [`response`](crate::response) statistics) then take central differences
+    /// of [`drift_into`](Self::drift_into), two more evaluations. At a
+    /// [breakpoint](Self::breakpoints) either one-sided derivative may be written.
+    ///
+    /// Default: zeros for a [time-invariant](Self::is_time_invariant) system, else not
+    /// provided. An implementation must be the exact derivative: it is used as given (the
+    /// tests of the crate's own systems compare theirs with central differences).
+    fn drift_rate_into(&self, t: f64, a_dot: MatMut<'_, f64>) -> bool {
+        let _ = t;
+        if self.is_time_invariant() {
+            let mut a_dot = a_dot;
+            a_dot.fill(0.0);
+            true
+        } else {
+            false
+        }
+    }
 }
 
 /// A linear output map `z(t) = C(t) y(t)` with no direct noise feedthrough.
@@ -86,6 +108,25 @@ pub trait OutputMap {
     fn output_defined(&self, index: usize) -> bool {
         let _ = index;
         true
+    }
+
+    /// Writes the time derivative `Ċ(t)` (`output_dim × n`) into `c_dot` and returns `true`,
+    /// or returns `false` (leaving `c_dot` unspecified) when the map does not provide it.
+    /// A [`Series`](crate::system::Series) needs it of its filter to provide its own
+    /// [`drift_rate_into`](LinearSystem::drift_rate_into): the coupling block `E_s C_f(t)` varies
+    /// with the filter's map.
+    ///
+    /// Default: zeros for a [constant](Self::is_output_constant) map, else not provided. An
+    /// implementation must be the exact derivative.
+    fn output_rate_into(&self, t: f64, c_dot: MatMut<'_, f64>) -> bool {
+        let _ = t;
+        if self.is_output_constant() {
+            let mut c_dot = c_dot;
+            c_dot.fill(0.0);
+            true
+        } else {
+            false
+        }
     }
 }
 
@@ -127,6 +168,9 @@ macro_rules! forward_linear_system {
             fn has_forcing(&self) -> bool { (**self).has_forcing() }
             fn is_time_invariant(&self) -> bool { (**self).is_time_invariant() }
             fn breakpoints(&self) -> Vec<f64> { (**self).breakpoints() }
+            fn drift_rate_into(&self, t: f64, a_dot: MatMut<'_, f64>) -> bool {
+                (**self).drift_rate_into(t, a_dot)
+            }
         }
         impl<S: OutputMap + ?Sized> OutputMap for $ty {
             fn output_dim(&self) -> usize { (**self).output_dim() }
@@ -134,6 +178,9 @@ macro_rules! forward_linear_system {
             fn is_output_constant(&self) -> bool { (**self).is_output_constant() }
             fn columns(&self) -> Option<usize> { (**self).columns() }
             fn output_defined(&self, index: usize) -> bool { (**self).output_defined(index) }
+            fn output_rate_into(&self, t: f64, c_dot: MatMut<'_, f64>) -> bool {
+                (**self).output_rate_into(t, c_dot)
+            }
         }
     )*};
 }

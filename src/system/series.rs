@@ -345,6 +345,49 @@ impl<F: Filter, S: DrivenSystem> LinearSystem for Series<F, S> {
     fn breakpoints(&self) -> Vec<f64> {
         self.filter.breakpoints()
     }
+
+    /// `Ȧ = [[0, E_s Ċ_f], [0, Ȧ_f]]` for a time-invariant structure, from the filter's
+    /// [`drift_rate_into`](LinearSystem::drift_rate_into) and
+    /// [`output_rate_into`](OutputMap::output_rate_into); not provided when the structure
+    /// varies or the filter does not provide both.
+    fn drift_rate_into(&self, t: f64, a_dot: MatMut<'_, f64>) -> bool {
+        if !self.structure.is_time_invariant() {
+            return false;
+        }
+        let mut a_dot = a_dot;
+        let (nx, p, nf) = (
+            self.structure.state_dim(),
+            self.structure.input_dim(),
+            self.filter.state_dim(),
+        );
+        a_dot.fill(0.0);
+        if !self
+            .filter
+            .drift_rate_into(t, a_dot.as_mut().submatrix_mut(nx, nx, nf, nf))
+        {
+            return false;
+        }
+        with_scratch(self.drift_scratch_len(), |scratch| {
+            let (es, rest) = scratch.split_at_mut(nx * p);
+            let mut es = MatMut::from_column_major_slice_mut(es, nx, p);
+            let mut cf_dot = MatMut::from_column_major_slice_mut(&mut rest[..p * nf], p, nf);
+            if !self.filter.output_rate_into(t, cf_dot.as_mut()) {
+                return false;
+            }
+            self.structure.input_matrix_into(t, es.as_mut());
+            for j in 0..nf {
+                for k in 0..p {
+                    let c = cf_dot[(k, j)];
+                    if c != 0.0 {
+                        for i in 0..nx {
+                            a_dot[(i, nx + j)] += es[(i, k)] * c;
+                        }
+                    }
+                }
+            }
+            true
+        })
+    }
 }
 
 impl<F: Filter, S: DrivenSystem> OutputMap for Series<F, S> {

@@ -23,6 +23,7 @@ mod covariance;
 mod discretize;
 mod distributed_mc;
 mod doc_math;
+mod drift_rate;
 mod errors;
 mod excitation;
 mod excitation_rail;
