@@ -19,8 +19,8 @@ pub(crate) fn norm_cdf(x: f64) -> f64 {
     }
 }
 
-/// `φ(x)` and `Φ(x)` sharing one exponential `e^{−x²/2}` (the density's is the one the
-/// series and the continued fraction of `erfc(−x/√2)` need): the values of [`norm_pdf`] and
+/// `φ(x)` and `Φ(x)` sharing one exponential `e^{−x²/2}` (the density's is the factor
+/// `e^{−y²}` of `erfc(y) = e^{−y²} erfcx(y)`, `y = −x/√2`): the values of [`norm_pdf`] and
 /// [`norm_cdf`] to within an ulp or two of the exponent's argument.
 pub(crate) fn norm_pdf_cdf(x: f64) -> (f64, f64) {
     let e = (-0.5 * x * x).exp();
@@ -68,19 +68,9 @@ pub(crate) fn crossing_factor(eta: f64) -> f64 {
     }
 }
 
-/// `1/(2n + 1)` for `n = 1, 2, …`.
-const INV_ODD: [f64; 96] = {
-    let mut a = [0.0; 96];
-    let mut i = 0;
-    while i < 96 {
-        a[i] = 1.0 / (2 * i + 3) as f64;
-        i += 1;
-    }
-    a
-};
-
-/// Complementary error function: the positive-term Maclaurin series of `erf` below 2.5,
-/// Lentz's continued fraction above (relative error near 1e-15 in both ranges).
+/// Complementary error function, `erfc(x) = e^{−x²} erfcx(x)` with the scaled function
+/// from [`erfcx_nonnegative`] (`erfc(x) = 2 − erfc(−x)` below zero); relative error a few
+/// ulps (tested against 40-digit values).
 pub(crate) fn erfc(x: f64) -> f64 {
     erfc_with(x, (-x * x).exp())
 }
@@ -88,54 +78,120 @@ pub(crate) fn erfc(x: f64) -> f64 {
 /// [`erfc`] with `e^{−x²}` given.
 fn erfc_with(x: f64, exp_minus_x2: f64) -> f64 {
     if x < 0.0 {
-        return 2.0 - erfc_with(-x, exp_minus_x2);
-    }
-    if x < 2.5 {
-        // erf(x) = 2/√π e^{-x²} Σ 2ⁿ x^{2n+1} / (1·3···(2n+1)); every term positive.
-        let x2 = x * x;
-        let mut term = x;
-        let mut sum = x;
-        // term_n = term_{n−1} 2x²/(2n + 1), with the reciprocals from a table (no division in
-        // the loop: 25–60 terms for 1 ≤ x < 2.5).
-        let two_x2 = 2.0 * x2;
-        let mut n = 0;
-        while term > 1e-17 * sum {
-            n += 1;
-            let inv = match INV_ODD.get(n - 1) {
-                Some(&v) => v,
-                None => 1.0 / (2 * n + 1) as f64,
-            };
-            term *= two_x2 * inv;
-            sum += term;
-        }
-        1.0 - 2.0 / PI.sqrt() * exp_minus_x2 * sum
+        2.0 - exp_minus_x2 * erfcx_nonnegative(-x)
     } else {
-        // erfc(x) = e^{-x²}/√π · 1/(x + (1/2)/(x + 1/(x + (3/2)/(x + …)))), modified Lentz.
-        let tiny = 1e-300;
-        let mut f = x;
-        let mut c = x;
-        let mut d = 0.0;
-        for j in 1..500 {
-            let a = j as f64 / 2.0;
-            d = x + a * d;
-            d = if d.abs() < tiny { tiny } else { d };
-            c = x + a / c;
-            c = if c.abs() < tiny { tiny } else { c };
-            d = 1.0 / d;
-            let delta = c * d;
-            f *= delta;
-            if (delta - 1.0).abs() < 1e-16 {
-                break;
-            }
-        }
-        exp_minus_x2 / PI.sqrt() / f
+        exp_minus_x2 * erfcx_nonnegative(x)
     }
 }
+
+/// `erfcx(x) = e^{x²} erfc(x)` for `x ≥ 0` (and `+∞`): on `[i/2, (i + 1)/2)`, `i < 8`, a
+/// 15-term Chebyshev series in `s = 4(x − i/2) − 1`; from `x = 4`, `x erfcx(x)` as one in
+/// `s = 32/x² − 1` (smooth in `1/x²` down to its limit `1/√π` at infinity). The coefficients
+/// interpolate the function at 40 Chebyshev points to 40 digits and those left off are below
+/// `10⁻¹⁷` of it (`benches/reference/erfcx_coefficients.py`); Clenshaw's recurrence adds a
+/// few ulps. No division but the one by `x` beyond 4: a pass over a history calls it for
+/// every point with a mean or a large `|η|`.
+fn erfcx_nonnegative(x: f64) -> f64 {
+    if x < 4.0 {
+        // `x` is not NaN here (NaN compares false): the index is 0..=7.
+        let i = ((2.0 * x) as usize).min(7);
+        clenshaw15(&ERFCX_PIECES[i], 4.0 * x - 2.0 * i as f64 - 1.0)
+    } else if x.is_finite() {
+        clenshaw15(&ERFCX_TAIL, 32.0 / (x * x) - 1.0) / x
+    } else if x.is_nan() {
+        f64::NAN
+    } else {
+        0.0
+    }
+}
+
+/// `Σ_j a_j T_j(s)` by Clenshaw's recurrence.
+#[inline]
+fn clenshaw15(a: &[f64; 15], s: f64) -> f64 {
+    let (mut b1, mut b2) = (0.0, 0.0);
+    let two_s = 2.0 * s;
+    for &aj in a[1..].iter().rev() {
+        let b0 = two_s * b1 - b2 + aj;
+        b2 = b1;
+        b1 = b0;
+    }
+    s * b1 - b2 + a[0]
+}
+
+/// Chebyshev coefficients of `erfcx` on `[i/2, (i + 1)/2)`, `i = 0 … 7`.
+#[rustfmt::skip]
+#[allow(clippy::excessive_precision)] // 17 digits: the nearest double to each 40-digit value
+const ERFCX_PIECES: [[f64; 15]; 8] = [
+    [7.8897420432983188e-1, -1.9054959076559183e-1, 1.8748766414046566e-2, -1.5967385395194618e-3, 1.2165370853879293e-4, -8.4655607079541557e-6, 5.4576345805536026e-7, -3.2936085321716833e-8, 1.87534689888528e-9, -1.0137357663517626e-10, 5.2284505652553844e-12, -2.5835414602093492e-13, 1.227302524636248e-14, -5.6215578912286297e-16, 2.4890188568030208e-17],
+    [5.1425403004481406e-1, -9.3534361576316469e-2, 7.3495435679659607e-3, -5.1702876831709545e-4, 3.3274891810398319e-5, -1.9877609419315704e-6, 1.1137198399251981e-7, -5.8986496093891293e-9, 2.9712990142852805e-10, -1.4304881857762571e-11, 6.6086162842655768e-13, -2.9395552899978546e-14, 1.2625028540389157e-15, -5.2483535009959204e-17, 2.1162858025358237e-18],
+    [3.7119279434207158e-1, -5.2799551940465686e-2, 3.3807623615918897e-3, -1.9896338415156292e-4, 1.0911979120987142e-5, -5.6323720661959361e-7, 2.7564656102315983e-8, -1.2864435796900214e-9, 5.7518943436920402e-11, -2.473180238194912e-12, 1.0258794609509988e-13, -4.1161816337273053e-15, 1.6012087659273513e-16, -6.0509378290474905e-18, 2.2252450701543162e-19],
+    [2.8672723893640484e-1, -3.3006801084811476e-2, 1.759147788684076e-3, -8.7881957186246638e-5, 4.1516102756111997e-6, -1.8669721329085599e-7, 8.0337844615388626e-9, -3.321836144278999e-10, 1.3243525744778221e-11, -5.1055788923347435e-13, 1.9079334307984005e-14, -6.9258207597226783e-16, 2.4466018310021199e-17, -8.4243580029741978e-19, 2.8314528279063073e-20],
+    [2.3209235631383532e-1, -2.2251257622195112e-2, 1.0068780404189429e-3, -4.3327905521453392e-5, 1.783140732436e-6, -7.0497778462409332e-8, 2.687293297212188e-9, -9.9062969718492746e-11, 3.5405028248059042e-12, -1.2294649407955318e-13, 4.1560224390309088e-15, -1.3698097771178357e-16, 4.4084828683227656e-18, -1.3871407881015811e-19, 4.2722014453070194e-21],
+    [1.9428208127450812e-1, -1.5879247883337609e-2, 6.2082966168782894e-4, -2.3328859409806276e-5, 8.4567458351331166e-7, -2.9663701263111686e-8, 1.0094101754255728e-9, -3.3394274912569375e-11, 1.0760912211208994e-12, -3.3830198203698856e-14, 1.0391025776861439e-15, -3.1221953414400624e-17, 9.1875507528542772e-19, -2.6504390948969152e-20, 7.5026060327029983e-22],
+    [1.6674094078984744e-1, -1.1840246176534596e-2, 4.0602706605389184e-4, -1.3487936862426612e-5, 4.3512076938565678e-7, -1.366034448088095e-8, 4.1810593877867704e-10, -1.249586682885637e-11, 3.6517479634204643e-13, -1.0447676413633131e-14, 2.929516020050166e-16, -8.0584889510451535e-18, 2.1765870687733285e-19, -5.7771136163793645e-21, 1.5079097266156889e-22],
+    [1.4586789942996811e-1, -9.13882677497607e-3, 2.7841748283800254e-4, -8.2654268960625527e-6, 2.395159038287142e-7, -6.7849288502505445e-9, 1.8813155805500704e-10, -5.1119026897157314e-12, 1.3625532798777336e-13, -3.565943642783521e-15, 9.1707948617290467e-17, -2.3194193951852585e-18, 5.7728590344033297e-20, -1.4148699169639509e-21, 3.4167132845292847e-23],
+];
+/// Chebyshev coefficients of `x erfcx(x)` in `s = 32/x² − 1`, `x ≥ 4`.
+#[rustfmt::skip]
+#[allow(clippy::excessive_precision)] // 17 digits: the nearest double to each 40-digit value
+const ERFCX_TAIL: [f64; 15] = [5.5592569342517597e-1, -8.090332092115713e-3, 1.6776836928685167e-4, -5.531041633808364e-6, 2.4436936404634719e-7, -1.3327004395823597e-8, 8.5502748917201479e-10, -6.2540076013495206e-11, 5.1017351668693379e-12, -4.5669484777033402e-13, 4.4310635988433544e-14, -4.6146100764621053e-15, 5.1180308718668582e-16, -6.0064595094112053e-17, 7.4191438631428901e-18];
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::special::gamma;
+
+    /// `erfc` against 40-digit values (mpmath, `benches/reference/erfcx_coefficients.py`)
+    /// across every piece of `erfcx` and both sides of zero, to a few ulps beyond the
+    /// function's own conditioning.
+    #[test]
+    #[allow(clippy::excessive_precision)] // 17 digits: the nearest double to each value
+    fn erfc_against_forty_digit_values() {
+        let table: [(f64, f64); 23] = [
+            (-3.0, 1.9999779095030014),
+            (-1.2, 1.9103139782296354),
+            (-0.3, 1.3286267594591274),
+            (0.0, 1.0),
+            (1e-8, 9.9999998871620833e-1),
+            (0.1, 8.8753708398171511e-1),
+            (0.37, 6.0079401595700077e-1),
+            (0.5, 4.7950012218695346e-1),
+            (0.99, 1.614919304446302e-1),
+            (1.0, 1.5729920705028513e-1),
+            (1.7, 1.6209541409225436e-2),
+            (2.2, 1.8628462979818914e-3),
+            (2.5, 4.0695201744495894e-4),
+            (2.9, 4.1097878099458836e-5),
+            (3.6, 3.558629930076853e-7),
+            (3.999, 1.5544749490995006e-8),
+            (4.0, 1.5417257900280019e-8),
+            (4.5, 1.9661604415428875e-10),
+            (6.1, 6.3146021501936904e-18),
+            (9.0, 4.1370317465138102e-37),
+            (13.5, 2.9494331132579883e-81),
+            (20.0, 5.3958656116079009e-176),
+            (26.0, 5.6631924088561428e-296),
+        ];
+        for (x, want) in table {
+            let got = erfc(x);
+            // erfc's own condition number is about 2x² (the rounding of x² in e^{−x²}).
+            let rel = ((got - want) / want).abs();
+            let allowed = (4.0 + 2.0 * x * x) * f64::EPSILON;
+            assert!(rel < allowed, "erfc({x}) = {got:e}, want {want:e}: {rel:e}");
+        }
+        // erfcx is continuous across the pieces' ends (an ulp or two apart).
+        for k in 1..=8 {
+            let x = 0.5 * k as f64;
+            let (below, above) = (
+                erfcx_nonnegative(x - x * f64::EPSILON),
+                erfcx_nonnegative(x),
+            );
+            assert!(((below - above) / above).abs() < 1e-15, "at {x}");
+        }
+        assert_eq!(erfc(f64::INFINITY), 0.0);
+        assert_eq!(erfc(f64::NEG_INFINITY), 2.0);
+        assert!(erfc(f64::NAN).is_nan());
+    }
 
     #[test]
     fn reference_values() {
