@@ -13,7 +13,9 @@
 #   mc_stats       the same with crossings, first passage, maxima and rainflow
 # and the recorder workloads again without finish() (NOFINISH=1).
 # Needs valgrind. Wall time, paired (no valgrind): `$CARGO_TARGET_DIR/release/icount_response
-# wall ROUNDS T_END` times the plain propagation and the recorders once per round.
+# wall ROUNDS T_END` times the plain propagation and the recorders once per round
+# (`WORKS=cov,rec_fixed` picks the workloads); `... repeat WORK ROUNDS T_END` runs one
+# workload ROUNDS times in one process, for a sampling profiler.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 t_end=${1:-2}

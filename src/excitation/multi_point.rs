@@ -599,6 +599,24 @@ impl<P: SpeedProfile> LinearSystem for MultiPointInput<P> {
     fn is_time_invariant(&self) -> bool {
         self.speed.is_constant()
     }
+
+    /// The speed profile's kinks: `A(t)` and `B(t)` are functions of `v(t)`.
+    fn breakpoints(&self) -> Vec<f64> {
+        self.speed.kinks().to_vec()
+    }
+
+    /// `Ȧ = v̇ F`.
+    fn drift_rate_into(&self, t: f64, a_dot: MatMut<'_, f64>) -> bool {
+        let mut a_dot = a_dot;
+        let dv = self.speed.acceleration(t);
+        let n = self.f.nrows();
+        for j in 0..n {
+            for i in 0..n {
+                a_dot[(i, j)] = dv * self.f[(i, j)];
+            }
+        }
+        true
+    }
 }
 
 impl<P: SpeedProfile> OutputMap for MultiPointInput<P> {
@@ -625,5 +643,19 @@ impl<P: SpeedProfile> OutputMap for MultiPointInput<P> {
 
     fn columns(&self) -> Option<usize> {
         Some(self.f.nrows())
+    }
+
+    /// Zero for the displacements, `v̇` times the slope rows for the velocities.
+    fn output_rate_into(&self, t: f64, c_dot: MatMut<'_, f64>) -> bool {
+        let mut c_dot = c_dot;
+        let dv = self.speed.acceleration(t);
+        let (p, n) = (self.offsets.len(), self.f.nrows());
+        for j in 0..n {
+            for i in 0..p {
+                c_dot[(i, j)] = 0.0;
+                c_dot[(p + i, j)] = dv * self.hf[(i, j)];
+            }
+        }
+        true
     }
 }

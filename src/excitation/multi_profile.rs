@@ -392,6 +392,24 @@ impl<P: SpeedProfile> LinearSystem for MultiProfileInput<P> {
     fn is_time_invariant(&self) -> bool {
         self.speed_profile().is_constant()
     }
+
+    /// The speed profile's kinks.
+    fn breakpoints(&self) -> Vec<f64> {
+        self.speed_profile().kinks().to_vec()
+    }
+
+    /// The profiles' rates on the diagonal blocks.
+    fn drift_rate_into(&self, t: f64, a_dot: MatMut<'_, f64>) -> bool {
+        let mut a_dot = a_dot;
+        a_dot.fill(0.0);
+        for (part, &s) in self.parts.iter().zip(&self.starts) {
+            let n = LinearSystem::state_dim(part);
+            if !part.drift_rate_into(t, a_dot.as_mut().submatrix_mut(s, s, n, n)) {
+                return false;
+            }
+        }
+        true
+    }
 }
 
 impl<P: SpeedProfile> OutputMap for MultiProfileInput<P> {
@@ -414,6 +432,20 @@ impl<P: SpeedProfile> OutputMap for MultiProfileInput<P> {
 
     fn is_output_constant(&self) -> bool {
         self.speed_profile().is_constant()
+    }
+
+    /// Zero for the displacements, `v̇` times the slope rows for the velocities.
+    fn output_rate_into(&self, t: f64, c_dot: MatMut<'_, f64>) -> bool {
+        let mut c_dot = c_dot;
+        let dv = self.speed_profile().acceleration(t);
+        let (p, n) = (self.h.nrows(), self.h.ncols());
+        for j in 0..n {
+            for i in 0..p {
+                c_dot[(i, j)] = 0.0;
+                c_dot[(p + i, j)] = dv * self.hf[(i, j)];
+            }
+        }
+        true
     }
 
     fn columns(&self) -> Option<usize> {

@@ -273,6 +273,12 @@ impl<P: SpeedProfile, I: ContactInput<Speed = P>> LinearSystem for MultiAxleMode
     fn is_time_invariant(&self) -> bool {
         self.series.is_time_invariant()
     }
+    fn breakpoints(&self) -> Vec<f64> {
+        self.series.breakpoints()
+    }
+    fn drift_rate_into(&self, t: f64, a_dot: MatMut<'_, f64>) -> bool {
+        self.series.drift_rate_into(t, a_dot)
+    }
 }
 
 impl<P: SpeedProfile, I: ContactInput<Speed = P>> OutputMap for MultiAxleModel<P, I> {
@@ -300,5 +306,21 @@ impl<P: SpeedProfile, I: ContactInput<Speed = P>> OutputMap for MultiAxleModel<P
 
     fn columns(&self) -> Option<usize> {
         Some(LinearSystem::state_dim(self))
+    }
+
+    /// `[0, v̇ C_v]`: only the input velocities' part of a row varies.
+    fn output_rate_into(&self, t: f64, c_dot: MatMut<'_, f64>) -> bool {
+        let mut c_dot = c_dot;
+        let dv = self.input().speed_profile().acceleration(t);
+        let nx = self.cx.ncols();
+        for i in 0..self.labels.len() {
+            for j in 0..nx {
+                c_dot[(i, j)] = 0.0;
+            }
+            for j in 0..self.cv.ncols() {
+                c_dot[(i, nx + j)] = dv * self.cv[(i, j)];
+            }
+        }
+        true
     }
 }

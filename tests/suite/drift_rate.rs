@@ -5,11 +5,12 @@
 
 use super::common::{time_varying_oscillator, vehicle_rows};
 use randvib::excitation::{
-    IrregularityLevel, MovingInput, OreB176, PiecewiseLinearSpeed, ProfileInput, SinusoidalSpeed,
+    CrossLevelForm, DelayOptions, IrregularityLevel, MovingInput, OreB176, OreB176Rails,
+    PiecewiseLinearSpeed, ProfileInput, Sidedness, SinusoidalSpeed, SpeedProfile,
 };
 use randvib::faer::{Col, Mat, MatMut};
 use randvib::response::OutputRows;
-use randvib::vehicles::{TwoMassVehicle, paper_case};
+use randvib::vehicles::{RailVehicle, TwoMassVehicle, TwoRailVehicle, paper_case};
 use randvib::{LinearSystem, OutputMap, StateSpace};
 
 /// `(X(t + h) − X(t − h))/(2h)` extrapolated to `O(h⁴)` from `h` and `h/2`.
@@ -55,7 +56,10 @@ fn check_output_rate<O: OutputMap>(name: &str, map: &O, n: usize, times: &[f64])
         let mut rate = Mat::<f64>::zeros(p, n);
         assert!(map.output_rate_into(t, rate.as_mut()), "{name}: provided");
         let fd = richardson(&|s, c| map.output_into(s, c), p, n, t);
-        let scale = (0..n).map(|j| fd[(1, j)].abs()).fold(0.0f64, f64::max);
+        let scale = (0..n)
+            .flat_map(|j| (0..p).map(move |i| (i, j)))
+            .map(|(i, j)| fd[(i, j)].abs())
+            .fold(0.0f64, f64::max);
         let err = (0..n)
             .flat_map(|j| (0..p).map(move |i| (i, j)))
             .map(|(i, j)| (rate[(i, j)] - fd[(i, j)]).abs())
@@ -86,6 +90,43 @@ fn profile_input_rates_are_the_derivatives_of_its_matrices() {
         let ramps = ProfileInput::new(&track, kinked(), model).unwrap();
         check_drift_rate(&format!("ramps {model:?}"), &ramps, &[4.2, 7.7, 11.0]);
     }
+}
+
+#[test]
+fn multi_axle_rates_are_the_derivatives_of_their_matrices() {
+    let track = OreB176::paper(IrregularityLevel::High);
+    let speed = SinusoidalSpeed::new(25.0, 0.4, 5.0).unwrap();
+    let one = RailVehicle::passenger()
+        .on_track(&track, speed, DelayOptions::new())
+        .unwrap();
+    let times = [0.4, 2.2, 6.9];
+    check_drift_rate("rail vehicle", &one, &times);
+    check_output_rate("rail vehicle", &one, one.state_dim(), &times);
+    check_drift_rate("its track input", one.input(), &times);
+    let cross = OreB176Rails::cross_level(IrregularityLevel::High, Sidedness::TwoSided);
+    let two = TwoRailVehicle::passenger()
+        .on_track(
+            &track,
+            &cross,
+            CrossLevelForm::Angle { half_gauge: 0.75 },
+            speed,
+            DelayOptions::new(),
+        )
+        .unwrap();
+    check_drift_rate("two-rail vehicle", &two, &times);
+    check_output_rate("two-rail vehicle", &two, two.state_dim(), &times);
+}
+
+#[test]
+fn multi_axle_models_have_the_speed_kinks_as_breakpoints() {
+    let track = OreB176::paper(IrregularityLevel::High);
+    let model = RailVehicle::passenger()
+        .on_track(&track, kinked(), DelayOptions::new())
+        .unwrap();
+    let mut kinks = model.breakpoints();
+    kinks.sort_by(f64::total_cmp);
+    assert_eq!(kinks, kinked().kinks().to_vec());
+    check_drift_rate("rail vehicle on ramps", &model, &[4.2, 7.7]);
 }
 
 #[test]

@@ -30,6 +30,17 @@ fn main() {
         wall(rounds, t_end);
         return;
     }
+    if what == "repeat" {
+        // `repeat WORK ROUNDS T`: one workload ROUNDS times in this process (for a sampling
+        // profiler: no process start-up in the samples).
+        let work = std::env::args().nth(2).unwrap();
+        let rounds: usize = std::env::args().nth(3).unwrap().parse().unwrap();
+        let t_end: f64 = std::env::args().nth(4).unwrap().parse().unwrap();
+        for _ in 0..rounds {
+            run(&work, t_end);
+        }
+        return;
+    }
     let t_end: f64 = std::env::args().nth(2).unwrap().parse().unwrap();
     run(&what, t_end);
 }
@@ -38,7 +49,10 @@ fn main() {
 /// order rotated from round to round), so each ratio compares runs made under the same load;
 /// prints the median time of each workload and the median and quartiles of the ratios.
 fn wall(rounds: usize, t_end: f64) {
-    let works = ["cov", "rec_fixed", "rec_frozen", "rec_frozen_every"];
+    // `WORKS=cov,rec_fixed,…` picks the workloads (the plain propagation first).
+    let list = std::env::var("WORKS")
+        .unwrap_or_else(|_| "cov,rec_fixed,rec_frozen,rec_frozen_every".to_string());
+    let works: Vec<&str> = list.split(',').collect();
     let mut times = vec![Vec::new(); works.len()];
     for r in 0..rounds {
         for j in 0..works.len() {
