@@ -1,6 +1,6 @@
 //! The exact exponential (Van Loan) covariance step.
 
-use super::{CovarianceSolver, Stepper, check_step_args, check_system, finish_transition};
+use super::{CovarianceSolver, Stepper, check_system, enter_step, finish_transition};
 use crate::discretize::Discretization;
 use crate::error::Result;
 use crate::{LinearSystem, SystemMatrices};
@@ -24,6 +24,8 @@ pub struct Exponential {
     phi: Mat<f64>,
     current: Mat<f64>,
     next: Mat<f64>,
+    /// Whether `next` holds the result last stored into the caller's `K` (see `enter_step`).
+    handed_out: bool,
 }
 
 impl Exponential {
@@ -44,6 +46,7 @@ impl Exponential {
             phi: Mat::zeros(n, n),
             current: Mat::zeros(n, n),
             next: Mat::zeros(n, n),
+            handed_out: false,
         })
     }
 
@@ -57,7 +60,14 @@ impl Exponential {
 impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for Exponential {
     fn step(&mut self, system: &S, t: f64, h: f64, k: MatMut<'_, f64>) -> Result<()> {
         check_system(system, self.n, self.mid.noise_dim())?;
-        check_step_args(self.n, t, h, k.as_ref(), &mut self.current)?;
+        enter_step(
+            self.n,
+            t,
+            h,
+            k.as_ref(),
+            &mut self.current,
+            (&self.next, &mut self.handed_out),
+        )?;
         if system.is_time_invariant() != self.time_invariant {
             self.time_invariant = system.is_time_invariant();
             self.cached_h = None;
@@ -84,7 +94,9 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for Exponential {
             &self.current,
             (&mut self.next, &mut self.tmp, &mut self.phi),
             k,
-        )
+        )?;
+        self.handed_out = true;
+        Ok(())
     }
 }
 

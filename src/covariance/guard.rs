@@ -8,7 +8,9 @@
 //! with `ε` at round-off level ([`SLACK`]). They are not sufficient (an indefinite matrix can
 //! pass every 2×2 test), but they catch the way a time-stepping scheme leaves the cone: a
 //! variance or a 2×2 minor going negative. A full eigenvalue test of the initial covariance is
-//! done once by [`propagate`](crate::covariance::propagate).
+//! done once by [`propagate`](crate::covariance::propagate). The entry checks are skipped only
+//! for the stepper's own last result handed back unchanged, which passed the same conditions
+//! after its step (`covariance::enter_step`).
 
 use crate::check::{SYMMETRY_RTOL, worst_asymmetry};
 use crate::error::{Error, Result};

@@ -34,7 +34,7 @@
 //! step never clamps: the guard of every stepper checks the result and reports
 //! [`Error::LostPositivity`](crate::Error::LostPositivity) instead.
 
-use super::{CovarianceSolver, Stepper, check_step_args, check_system, finish_transition};
+use super::{CovarianceSolver, Stepper, check_system, enter_step, finish_transition};
 use crate::discretize::Discretization;
 use crate::error::Result;
 use crate::linalg::small::product;
@@ -93,6 +93,8 @@ pub struct Magnus4 {
     phi: Mat<f64>,
     current: Mat<f64>,
     next: Mat<f64>,
+    /// Whether `next` holds the result last stored into the caller's `K` (see `enter_step`).
+    handed_out: bool,
     /// Evaluations of the system's matrices so far.
     evaluations: usize,
 }
@@ -121,6 +123,7 @@ impl Magnus4 {
             phi: z(),
             current: z(),
             next: z(),
+            handed_out: false,
             evaluations: 0,
         })
     }
@@ -172,7 +175,14 @@ impl Magnus4 {
 impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for Magnus4 {
     fn step(&mut self, system: &S, t: f64, h: f64, k: MatMut<'_, f64>) -> Result<()> {
         check_system(system, self.n, self.first.noise_dim())?;
-        check_step_args(self.n, t, h, k.as_ref(), &mut self.current)?;
+        enter_step(
+            self.n,
+            t,
+            h,
+            k.as_ref(),
+            &mut self.current,
+            (&self.next, &mut self.handed_out),
+        )?;
         if system.is_time_invariant() != self.time_invariant {
             self.time_invariant = system.is_time_invariant();
             self.cached_h = None;
@@ -208,7 +218,9 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for Magnus4 {
             &self.current,
             (&mut self.next, &mut self.tmp, &mut self.phi),
             k,
-        )
+        )?;
+        self.handed_out = true;
+        Ok(())
     }
 }
 

@@ -38,7 +38,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops read best in these dense kernels
 
-use super::{CovarianceSolver, Stepper, check_step_args, check_system, finish_transition};
+use super::{CovarianceSolver, Stepper, check_system, enter_step, finish_transition};
 use crate::discretize::Discretization;
 use crate::error::Result;
 use crate::linalg::small::{Acc, Op, by_size, dim, gemm};
@@ -93,6 +93,8 @@ pub struct Magnus6 {
     phi: Mat<f64>,
     current: Mat<f64>,
     next: Mat<f64>,
+    /// Whether `next` holds the result last stored into the caller's `K` (see `enter_step`).
+    handed_out: bool,
     /// Whether `delta` holds the estimate of the last step (false: time-invariant, zero).
     has_delta: bool,
     evaluations: usize,
@@ -122,6 +124,7 @@ impl Magnus6 {
             phi: z(),
             current: z(),
             next: z(),
+            handed_out: false,
             has_delta: false,
             evaluations: 0,
         })
@@ -262,7 +265,14 @@ fn commutator<const N: usize>(
 impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for Magnus6 {
     fn step(&mut self, system: &S, t: f64, h: f64, k: MatMut<'_, f64>) -> Result<()> {
         check_system(system, self.n, self.nodes[0].noise_dim())?;
-        check_step_args(self.n, t, h, k.as_ref(), &mut self.current)?;
+        enter_step(
+            self.n,
+            t,
+            h,
+            k.as_ref(),
+            &mut self.current,
+            (&self.next, &mut self.handed_out),
+        )?;
         self.has_delta = false;
         if system.is_time_invariant() != self.time_invariant {
             self.time_invariant = system.is_time_invariant();
@@ -312,6 +322,7 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for Magnus6 {
             (&mut self.next, &mut self.tmp, &mut self.phi),
             k,
         )?;
+        self.handed_out = true;
         self.has_delta = !self.time_invariant;
         Ok(())
     }

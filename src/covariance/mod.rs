@@ -131,6 +131,52 @@ pub(crate) fn check_step_args_with(
     guard::check_input_with("covariance K on entry to the step", k, k0, slack)
 }
 
+/// [`check_step_args`] that recognises the stepper's own last result: when `handed_out` is
+/// set and `k` is bit for bit the symmetric matrix whose lower triangle is `last` (the result
+/// the previous step validated with the same round-off allowance and stored), `k` is copied
+/// into `k0` without being checked again; otherwise every check runs. `handed_out` is cleared
+/// either way: the stepper sets it again once it has stored a validated result. The outcome
+/// is the same as [`check_step_args`]' on every input; the saving is the symmetrizing load and
+/// the two positivity passes per step of an unbroken propagation (about 7 % of a
+/// Crank–Nicolson step of the paper's vehicle, docs/benchmarks.md).
+pub(crate) fn enter_step(
+    n: usize,
+    t: f64,
+    h: f64,
+    k: faer::MatRef<'_, f64>,
+    k0: &mut faer::Mat<f64>,
+    (last, handed_out): (&faer::Mat<f64>, &mut bool),
+) -> Result<()> {
+    if core::mem::take(handed_out)
+        && crate::check::finite("time t", t).is_ok()
+        && crate::check::positive("step h", h).is_ok()
+        && k.nrows() == n
+        && k.ncols() == n
+        && last.nrows() == n
+        && is_lower_of(k, last)
+    {
+        crate::linalg::small::copy_mat(k0.as_mut(), k);
+        return Ok(());
+    }
+    check_step_args(n, t, h, k, k0)
+}
+
+/// Whether `k` equals, bit for bit, the symmetric matrix with the lower triangle of `last`.
+fn is_lower_of(k: faer::MatRef<'_, f64>, last: &faer::Mat<f64>) -> bool {
+    let n = last.nrows();
+    let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+    match k.try_as_col_major() {
+        Some(kc) => (0..n).all(|j| {
+            let (kj, lj) = (kc.col(j).as_slice(), last.col_as_slice(j));
+            (j..n).all(|i| same(kj[i], lj[i]) && same(kc.col(i).as_slice()[j], lj[i]))
+        }),
+        None => (0..n).all(|j| {
+            let lj = last.col_as_slice(j);
+            (j..n).all(|i| same(k[(i, j)], lj[i]) && same(k[(j, i)], lj[i]))
+        }),
+    }
+}
+
 /// Shared end of a transition step `K₁ = Φ K₀ Φᵀ + Q_d` (exponential, Magnus-4): forms `K₁`
 /// from the loaded `K₀` (`current`), checks that it is a covariance (an error naming `scheme`,
 /// `t`, `h`) and finite, and only then stores it into the caller's `k`.

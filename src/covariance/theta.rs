@@ -1,6 +1,6 @@
 //! The θ-method (Crank–Nicolson at θ = 1/2) for the differential Lyapunov equation.
 
-use super::{CovarianceSolver, Stepper, check_step_args, check_system, guard, kernels, same_time};
+use super::{CovarianceSolver, Stepper, check_system, enter_step, guard, kernels, same_time};
 use crate::error::{Error, Result};
 use crate::lyapunov::Lyapunov;
 use crate::lyapunov::stein::Stein;
@@ -48,6 +48,8 @@ pub struct ThetaMethod {
     tmp: Mat<f64>,
     current: Mat<f64>,
     next: Mat<f64>,
+    /// Whether `next` holds the result last stored into the caller's `K` (see `enter_step`).
+    handed_out: bool,
 }
 
 /// The scheme's name for a given θ.
@@ -97,6 +99,7 @@ impl ThetaMethod {
             tmp: Mat::zeros(n, n),
             current: Mat::zeros(n, n),
             next: Mat::zeros(n, n),
+            handed_out: false,
         })
     }
 
@@ -155,7 +158,14 @@ impl ThetaMethod {
         k: MatMut<'_, f64>,
     ) -> Result<()> {
         check_system(system, self.n, self.start.noise_dim())?;
-        check_step_args(self.n, t, h, k.as_ref(), &mut self.current)?;
+        enter_step(
+            self.n,
+            t,
+            h,
+            k.as_ref(),
+            &mut self.current,
+            (&self.next, &mut self.handed_out),
+        )?;
         let theta = self.theta;
         // Caches are keyed on the system actually passed: a time-invariant cache is checked
         // against a fresh read of A, B, W; a time-varying start is reused only for the same
@@ -243,6 +253,7 @@ impl ThetaMethod {
                 value,
             });
         }
+        self.handed_out = true;
         if !self.time_invariant {
             core::mem::swap(&mut self.start, &mut self.end);
             self.start_time = Some(t + h);

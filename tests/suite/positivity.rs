@@ -137,3 +137,75 @@ fn a_lightly_damped_oscillator_at_a_coarse_step_is_caught_or_positive() {
     }
     assert!(theta_failed > 0);
 }
+
+/// Every stepper that recognises its own last result on entry (and skips re-validating it)
+/// still validates a covariance the caller changed after the step, and continuing from its
+/// result gives bit for bit what a fresh stepper gives from the same matrix.
+#[test]
+fn a_result_changed_between_steps_is_validated_again() {
+    use randvib::covariance::{Magnus4, Magnus6};
+    fn all<S: LinearSystem>(sys: &S) -> Vec<Box<dyn CovarianceSolver<S>>> {
+        let mut v = steppers(sys);
+        v.push(Box::new(Magnus4::new(sys).unwrap()));
+        v.push(Box::new(Magnus6::new(sys).unwrap()));
+        v
+    }
+    fn check<S: LinearSystem>(sys: &S) {
+        let (h, k0) = (0.01, mat![[0.3, 0.1], [0.1, 0.5]]);
+        for (mut s, mut fresh) in all(sys).into_iter().zip(all(sys)) {
+            let name = s.name();
+            let mut k = k0.clone();
+            s.step(sys, 0.0, h, k.as_mut()).unwrap();
+            let mut reference = k.clone();
+            fresh.step(sys, h, h, reference.as_mut()).unwrap();
+            s.step(sys, h, h, k.as_mut()).unwrap();
+            for j in 0..2 {
+                for i in 0..2 {
+                    assert_eq!(k[(i, j)].to_bits(), reference[(i, j)].to_bits(), "{name}");
+                }
+            }
+            let t = 2.0 * h;
+            let mut bad = k.clone();
+            bad[(0, 1)] += 0.5;
+            let e = s.step(sys, t, h, bad.as_mut()).unwrap_err();
+            assert!(matches!(e, Error::NotSymmetric { .. }), "{name}: {e}");
+            s.step(sys, t, h, k.as_mut()).unwrap();
+            let mut bad = k.clone();
+            bad[(0, 0)] = -bad[(0, 0)];
+            let e = s.step(sys, t + h, h, bad.as_mut()).unwrap_err();
+            assert!(
+                matches!(
+                    e,
+                    Error::NotCovariance {
+                        violation: "negative variance",
+                        ..
+                    }
+                ),
+                "{name}: {e}"
+            );
+            s.step(sys, t + h, h, k.as_mut()).unwrap();
+            let mut bad = k.clone();
+            bad[(1, 1)] = f64::NAN;
+            let e = s.step(sys, t + 2.0 * h, h, bad.as_mut()).unwrap_err();
+            assert!(matches!(e, Error::NonFinite { .. }), "{name}: {e}");
+            let mut bad = k.clone();
+            bad[(1, 0)] = 10.0;
+            bad[(0, 1)] = 10.0;
+            let e = s.step(sys, t + 2.0 * h, h, bad.as_mut()).unwrap_err();
+            assert!(
+                matches!(
+                    e,
+                    Error::NotCovariance {
+                        violation: "correlation beyond ±1",
+                        ..
+                    }
+                ),
+                "{name}: {e}"
+            );
+            // An unchanged result after a failed step is checked again and accepted.
+            s.step(sys, t + 2.0 * h, h, k.as_mut()).unwrap();
+        }
+    }
+    check(&oscillator(2.0, 0.1));
+    check(&common::time_varying_oscillator());
+}
