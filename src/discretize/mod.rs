@@ -36,6 +36,7 @@
 #![allow(clippy::needless_range_loop)] // index loops read best in these dense kernels
 
 use crate::error::{Error, Result};
+use crate::linalg::balance::{exponent, ldexp};
 use crate::linalg::expm::{B3, B5, B7, B9, B13, DEGREES, THETA, lincomb, pow2};
 use crate::linalg::small::{Acc, Op, by_size, dim, gemm, lu_factor, lu_solve, norm1};
 use faer::MatRef;
@@ -261,15 +262,24 @@ impl Discretization {
                 value: f64::INFINITY,
             });
         }
-        // |X| and |Q̃| for the ℓ safeguard, in buffers that are free until the Padé step.
+        // |X|, |X|ᵀ and |Q̃| for the ℓ safeguard, in buffers that are free until the Padé step.
         for ((ax, aq), (vx, vq)) in u.iter_mut().zip(u12.iter_mut()).zip(x.iter().zip(&*qt)) {
             *ax = vx.abs();
             *aq = vq.abs();
         }
-        let (abs_x, abs_q): (&[f64], &[f64]) = (&*u, &*u12);
+        for j in 0..n {
+            for i in 0..n {
+                rhs[j + i * n] = u[i + j * n];
+            }
+        }
+        let abs = AbsPair {
+            x: &*u,
+            xt: &*rhs,
+            q: &*u12,
+        };
         let mut powers = PowerNorms::new();
         let mut ell = |m: usize, log2_scale: f64| -> u32 {
-            ell_vl::<N>(n, abs_x, abs_q, m, norm_m, log2_scale, &mut powers)
+            ell_vl::<N>(n, &abs, m, norm_m, log2_scale, &mut powers)
         };
         let eta1 = d4.max(d6);
         let mut s = 0u32;
@@ -592,12 +602,23 @@ fn ev_norm1<const N: usize>(n: usize, p: &[f64], r: &[f64], even: bool) -> f64 {
     best
 }
 
+/// `|X|`, `|X|ᵀ` and `|Q̃|` (column-major, entrywise absolute values) of the Van Loan pair, for
+/// the ℓ safeguard.
+struct AbsPair<'a> {
+    x: &'a [f64],
+    xt: &'a [f64],
+    q: &'a [f64],
+}
+
 /// The norms `‖1ᵀ |M|^p‖₁`, `p = 1, 2, …`, behind the ℓ safeguard of one block matrix.
 struct PowerNorms {
-    /// The current normalized row vector `[v1 | v2]`.
+    /// The current row vector `[v1 | v2]`, scaled by a power of two to a largest entry in
+    /// `[1, 2)` (exact).
     v: [f64; 2 * 64],
-    /// `log₂ ‖1ᵀ |M|^p‖₁` for `p = 1 … done`.
-    log2: [f64; 28],
+    /// `Σ_{k ≤ p} e_k`, the exponents of those scalings, and `‖1ᵀ |M|^p‖₁ / 2^{Σ_{k<p} e_k}`
+    /// (the largest entry of the unscaled product), for `p = 1 … done`.
+    exps: [i32; 28],
+    tops: [f64; 28],
     done: usize,
     /// The power at which the vector vanished or overflowed (the safeguard is then skipped).
     failed: bool,
@@ -607,7 +628,8 @@ impl PowerNorms {
     fn new() -> Self {
         Self {
             v: [1.0; 2 * 64],
-            log2: [0.0; 28],
+            exps: [0; 28],
+            tops: [0.0; 28],
             done: 0,
             failed: false,
         }
@@ -615,34 +637,36 @@ impl PowerNorms {
 
     /// `log₂ ‖1ᵀ |M|^p‖₁`, extending the power sequence as far as needed (`p ≤ 27`); `None`
     /// if it vanished or overflowed on the way. `x`, `qt` hold `|X|` and `|Q̃|`.
-    fn log2_norm<const N: usize>(
-        &mut self,
-        n: usize,
-        x: &[f64],
-        qt: &[f64],
-        p: usize,
-    ) -> Option<f64> {
+    fn log2_norm<const N: usize>(&mut self, n: usize, abs: &AbsPair<'_>, p: usize) -> Option<f64> {
         let n = dim::<N>(n);
         let mut w1 = [0.0f64; 2 * 64];
+        let mut wq = [0.0f64; 64];
         while self.done < p && !self.failed {
-            // [w1 | w2] = [v1 | v2] |M|: w1 = v1 |X|, w2 = v1 |Q̃| + v2 |Xᵀ| (= (|X| v2)ᵀ,
-            // accumulated column by column so that every access is contiguous).
+            // [w1 | w2] = [v1 | v2] |M|: w1 = v1 |X| = Σᵢ v1ᵢ (column i of |X|ᵀ),
+            // w2 = v1 |Q̃| + v2 |Xᵀ| = Σᵢ v1ᵢ (column i of |Q̃|, symmetric) + Σⱼ v2ⱼ (column j of
+            // |X|): every product an axpy over a contiguous column (vectorizable, no reduction
+            // chain), each sum accumulated in the order of the dot products it replaces.
             let (v1, v2) = self.v[..2 * n].split_at(n);
             let (o1, o2) = w1[..2 * n].split_at_mut(n);
+            let oq = &mut wq[..n];
+            o1.fill(0.0);
             o2.fill(0.0);
-            for j in 0..n {
-                let (cx, cq) = (&x[j * n..(j + 1) * n], &qt[j * n..(j + 1) * n]);
-                let (mut a, mut b) = (0.0, 0.0);
-                for i in 0..n {
-                    a += v1[i] * cx[i];
-                    b += v1[i] * cq[i];
+            oq.fill(0.0);
+            for i in 0..n {
+                let (s1, s2) = (v1[i], v2[i]);
+                let (cxt, cq, cx) = (
+                    &abs.xt[i * n..(i + 1) * n],
+                    &abs.q[i * n..(i + 1) * n],
+                    &abs.x[i * n..(i + 1) * n],
+                );
+                for k in 0..n {
+                    o1[k] += s1 * cxt[k];
+                    oq[k] += s1 * cq[k];
+                    o2[k] += s2 * cx[k];
                 }
-                o1[j] = a;
-                let s = v2[j];
-                for (o, c) in o2.iter_mut().zip(cx) {
-                    *o += s * c;
-                }
-                o2[j] += b;
+            }
+            for (o, q) in o2.iter_mut().zip(oq.iter()) {
+                *o += q;
             }
             let big = w1[..2 * n].iter().fold(0.0f64, |acc, &v| acc.max(v));
             if big == 0.0 || !big.is_finite() {
@@ -650,18 +674,29 @@ impl PowerNorms {
                 break;
             }
             let previous = if self.done == 0 {
-                0.0
+                0
             } else {
-                self.log2[self.done - 1]
+                self.exps[self.done - 1]
             };
-            self.log2[self.done] = previous + big.log2();
-            for (v, w) in self.v[..2 * n].iter_mut().zip(&w1[..2 * n]) {
-                *v = w / big;
+            // ⌊log₂ big⌋ from the exponent field (`big` is finite and positive).
+            let e = exponent(big).unwrap_or(0);
+            self.exps[self.done] = previous + e;
+            self.tops[self.done] = big;
+            if (-1022..=1022).contains(&e) {
+                let f = ldexp(1.0, -e);
+                for (v, w) in self.v[..2 * n].iter_mut().zip(&w1[..2 * n]) {
+                    *v = w * f;
+                }
+            } else {
+                for (v, w) in self.v[..2 * n].iter_mut().zip(&w1[..2 * n]) {
+                    *v = ldexp(*w, -e);
+                }
             }
             self.done += 1;
         }
         if self.done >= p {
-            Some(self.log2[p - 1])
+            let below = if p >= 2 { self.exps[p - 2] } else { 0 };
+            Some(below as f64 + self.tops[p - 1].log2())
         } else {
             None
         }
@@ -674,12 +709,11 @@ impl PowerNorms {
 /// `max(⌈log₂(α/u) / (2m)⌉, 0)` with `α = |c_{2m+1}| ‖|M|^{2m+1}‖₁ / ‖M‖₁`. The norm of the
 /// non-negative power is exact: `1ᵀ |M|^p` by `p` vector–matrix products, shared through
 /// `powers` by every degree tried for one matrix (the sequence is extended, never redone).
-/// `x`, `qt` hold `|X|` and `|Q̃|` (entrywise absolute values).
+/// `abs` holds `|X|`, `|X|ᵀ` and `|Q̃|` (entrywise absolute values).
 #[allow(clippy::too_many_arguments)]
 fn ell_vl<const N: usize>(
     n: usize,
-    x: &[f64],
-    qt: &[f64],
+    abs: &AbsPair<'_>,
     m: usize,
     norm_m: f64,
     log2_scale: f64,
@@ -692,7 +726,7 @@ fn ell_vl<const N: usize>(
     }
     // log₂ of the normalizations: the power is kept at unit size so that it cannot overflow
     // for large ‖M‖ (‖M‖^{27} overflows from ‖M‖ ≈ 2.6e11 on).
-    let Some(log2_norm) = powers.log2_norm::<N>(n, x, qt, p) else {
+    let Some(log2_norm) = powers.log2_norm::<N>(n, abs, p) else {
         return 0;
     };
     if norm_m == 0.0 {
@@ -713,5 +747,91 @@ fn ell_vl<const N: usize>(
         value.min(4096.0) as u32
     } else {
         0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{AbsPair, PowerNorms};
+
+    /// `‖|M|^p‖₁` of `M = [[−X, Q], [0, Xᵀ]]` by dense products of the `2n × 2n` matrix.
+    fn dense_norms(n: usize, x: &[f64], q: &[f64], pmax: usize) -> Vec<f64> {
+        let m = 2 * n;
+        let mut a = vec![0.0; m * m];
+        for j in 0..n {
+            for i in 0..n {
+                a[i + j * m] = x[i + j * n].abs();
+                a[(i + n) + (j + n) * m] = x[j + i * n].abs();
+                a[i + (j + n) * m] = q[i + j * n].abs();
+            }
+        }
+        let mut power = a.clone();
+        let mut norms = Vec::new();
+        for _ in 0..pmax {
+            let col_sums = (0..m).map(|j| (0..m).map(|i| power[i + j * m]).sum::<f64>());
+            norms.push(col_sums.fold(0.0f64, f64::max));
+            let mut next = vec![0.0; m * m];
+            for j in 0..m {
+                for k in 0..m {
+                    for i in 0..m {
+                        next[i + j * m] += power[i + k * m] * a[k + j * m];
+                    }
+                }
+            }
+            power = next;
+        }
+        norms
+    }
+
+    #[test]
+    fn power_norms_match_dense_powers_at_every_scale() {
+        // A non-normal X (a large coupling above the diagonal) and a symmetric Q, at three
+        // magnitudes: unit size, ‖M‖ ≈ 1e12 (the power overflows f64 from p ≈ 26 without the
+        // scaling) and ‖M‖ ≈ 1e-12.
+        let n = 4;
+        let mut x = vec![0.0; n * n];
+        let mut q = vec![0.0; n * n];
+        for j in 0..n {
+            for i in 0..n {
+                x[i + j * n] =
+                    ((i * 7 + j * 3) % 5) as f64 - 2.0 + if j == i + 1 { 40.0 } else { 0.0 };
+                let s = ((i + j) % 3) as f64 + 0.5;
+                q[i + j * n] = s;
+            }
+        }
+        for scale in [1.0, 1e12, 1e-12] {
+            let xs: Vec<f64> = x.iter().map(|v| v * scale).collect();
+            let qs: Vec<f64> = q.iter().map(|v| v * scale).collect();
+            let ax: Vec<f64> = xs.iter().map(|v| v.abs()).collect();
+            let aq: Vec<f64> = qs.iter().map(|v| v.abs()).collect();
+            let mut axt = vec![0.0; n * n];
+            for j in 0..n {
+                for i in 0..n {
+                    axt[j + i * n] = ax[i + j * n];
+                }
+            }
+            let abs = AbsPair {
+                x: &ax,
+                xt: &axt,
+                q: &aq,
+            };
+            // Reference on the unit-size matrix, scaled: ‖|sM|^p‖ = s^p ‖|M|^p‖.
+            let reference = dense_norms(n, &x, &q, 27);
+            // The size-generic kernel and the one specialized for n = 4.
+            let (mut generic, mut sized) = (PowerNorms::new(), PowerNorms::new());
+            for (p, r) in reference.iter().enumerate().map(|(k, r)| (k + 1, r)) {
+                let want = r.log2() + p as f64 * scale.log2();
+                for got in [
+                    generic.log2_norm::<0>(n, &abs, p),
+                    sized.log2_norm::<4>(n, &abs, p),
+                ] {
+                    let got = got.expect("finite powers");
+                    assert!(
+                        (got - want).abs() <= 1e-12 * want.abs().max(1.0),
+                        "scale {scale:e}, p = {p}: {got} against {want}"
+                    );
+                }
+            }
+        }
     }
 }
