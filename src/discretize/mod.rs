@@ -652,17 +652,21 @@ impl PowerNorms {
             o1.fill(0.0);
             o2.fill(0.0);
             oq.fill(0.0);
-            for i in 0..n {
-                let (s1, s2) = (v1[i], v2[i]);
-                let (cxt, cq, cx) = (
-                    &abs.xt[i * n..(i + 1) * n],
-                    &abs.q[i * n..(i + 1) * n],
-                    &abs.x[i * n..(i + 1) * n],
-                );
-                for k in 0..n {
-                    o1[k] += s1 * cxt[k];
-                    oq[k] += s1 * cq[k];
-                    o2[k] += s2 * cx[k];
+            let columns = abs.xt.chunks_exact(n).zip(abs.q.chunks_exact(n));
+            for (((&s1, &s2), (cxt, cq)), cx) in v1
+                .iter()
+                .zip(v2.iter())
+                .zip(columns)
+                .zip(abs.x.chunks_exact(n))
+            {
+                for (o, c) in o1.iter_mut().zip(cxt) {
+                    *o += s1 * c;
+                }
+                for (o, c) in oq.iter_mut().zip(cq) {
+                    *o += s1 * c;
+                }
+                for (o, c) in o2.iter_mut().zip(cx) {
+                    *o += s2 * c;
                 }
             }
             for (o, q) in o2.iter_mut().zip(oq.iter()) {
