@@ -113,6 +113,17 @@ fn uses_input<D: DrivenSystem + ?Sized>(structure: &D, col: usize) -> bool {
 pub type TrackInput<P> = ProfileInput<P>;
 
 impl<P: SpeedProfile> ProfileInput<P> {
+    /// `s F` into `out` (the exact input's `A = v F` and `Ȧ = v̇ F`).
+    fn scaled_f(&self, s: f64, out: MatMut<'_, f64>) {
+        let mut out = out;
+        let (f, n) = (self.filter.f(), self.filter.order());
+        for j in 0..n {
+            for i in 0..n {
+                out[(i, j)] = s * f[(i, j)];
+            }
+        }
+    }
+
     /// Index of the output `u`.
     pub const U: usize = 0;
     /// Index of the output `u̇` (time derivative).
@@ -336,14 +347,7 @@ impl<P: SpeedProfile> LinearSystem for ProfileInput<P> {
         let v = self.speed.speed(t);
         let n = self.filter.order();
         match self.model {
-            MovingInput::Exact => {
-                let f = self.filter.f();
-                for j in 0..n {
-                    for i in 0..n {
-                        a[(i, j)] = v * f[(i, j)];
-                    }
-                }
-            }
+            MovingInput::Exact => self.scaled_f(v, a),
             MovingInput::Frozen => {
                 for j in 0..n {
                     for i in 0..n {
@@ -394,14 +398,7 @@ impl<P: SpeedProfile> LinearSystem for ProfileInput<P> {
         let (v, dv) = (self.speed.speed(t), self.speed.acceleration(t));
         let n = self.filter.order();
         match self.model {
-            MovingInput::Exact => {
-                let f = self.filter.f();
-                for j in 0..n {
-                    for i in 0..n {
-                        a_dot[(i, j)] = dv * f[(i, j)];
-                    }
-                }
-            }
+            MovingInput::Exact => self.scaled_f(dv, a_dot),
             MovingInput::Frozen => {
                 for j in 0..n {
                     for i in 0..n {
