@@ -636,7 +636,7 @@ impl PowerNorms {
     }
 
     /// `log₂ ‖1ᵀ |M|^p‖₁`, extending the power sequence as far as needed (`p ≤ 27`); `None`
-    /// if it vanished or overflowed on the way. `x`, `qt` hold `|X|` and `|Q̃|`.
+    /// if it vanished or overflowed on the way. `abs` holds `|X|`, `|X|ᵀ` and `|Q̃|`.
     fn log2_norm<const N: usize>(&mut self, n: usize, abs: &AbsPair<'_>, p: usize) -> Option<f64> {
         let n = dim::<N>(n);
         let mut w1 = [0.0f64; 2 * 64];
