@@ -15,7 +15,9 @@
 # Needs valgrind. Wall time, paired (no valgrind): `$CARGO_TARGET_DIR/release/icount_response
 # wall ROUNDS T_END` times the plain propagation and the recorders once per round
 # (`WORKS=cov,rec_fixed` picks the workloads); `... repeat WORK ROUNDS T_END` runs one
-# workload ROUNDS times in one process, for a sampling profiler.
+# workload ROUNDS times in one process, for a sampling profiler. `EVERY=K` records every K
+# steps instead of every 10 (EVERY=100: every 0.1 s, as examples/reliability.rs records);
+# `TIMEFIN=1` prints the wall time of each finish() (the end-of-run quadratures).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 t_end=${1:-2}

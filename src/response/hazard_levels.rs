@@ -308,11 +308,17 @@ impl<'a> HazardLevels<'a> {
             let nodes = basis.x.map(|x| mid + half * x);
             let mut h = [[0.0; NODES]; 2];
             let mut stopped = [false; NODES];
+            // The highest node (k = 0) first: `H` falls with `b` above the lowest levels, so
+            // when its pass runs to the end the panel is interpolated for some method and
+            // every node needs its full sum; the other passes then do not stop early only
+            // to be redone below.
+            let mut stop = true;
             for k in 0..NODES {
-                let (v, s) = broad.integrated(nodes[k], true);
+                let (v, s) = broad.integrated(nodes[k], stop);
                 h[0][k] = v[0];
                 h[1][k] = v[1];
                 stopped[k] = s;
+                stop &= k > 0 || s;
             }
             passes += NODES;
             let pieces = if stopped.iter().all(|&s| s) {

@@ -24,6 +24,8 @@ pub struct SystemMatrices {
     /// Forcing `f(t)`, length `n` (zero when the system has none).
     pub f: Col<f64>,
     bw: Mat<f64>,
+    /// The rows of `B(t)` with a nonzero entry (capacity `n`, filled by `evaluate`).
+    rows: Vec<usize>,
     /// Fresh reads of `A`, `B`, `W` for [`evaluate_if_changed`](Self::evaluate_if_changed).
     probe_a: Mat<f64>,
     probe_b: Mat<f64>,
@@ -48,6 +50,7 @@ impl SystemMatrices {
             q: Mat::zeros(n, n),
             f: Col::zeros(n),
             bw: Mat::zeros(n, m),
+            rows: Vec::with_capacity(n),
             probe_a: Mat::zeros(n, n),
             probe_b: Mat::zeros(n, m),
             probe_w: Mat::zeros(m, m),
@@ -90,21 +93,63 @@ impl SystemMatrices {
         finite_at("drift A(t)", t, self.a.as_ref())?;
         system.diffusion_into(t, self.b.as_mut());
         finite_at("diffusion B(t)", t, self.b.as_ref())?;
-        // Q = (B W) Bᵀ, then symmetrized exactly.
-        product(&mut self.bw, &self.b, &self.w, false);
-        product(&mut self.q, &self.bw, &self.b, true);
-        for j in 0..n {
-            for i in (j + 1)..n {
-                let s = 0.5 * (self.q[(i, j)] + self.q[(j, i)]);
-                self.q[(i, j)] = s;
-                self.q[(j, i)] = s;
-            }
-        }
+        self.noise_term();
         if system.has_forcing() {
             system.forcing_into(t, self.f.as_mut());
             finite_at("forcing f(t)", t, self.f.as_ref().as_mat())?;
         }
         Ok(())
+    }
+
+    /// `Q = (B W) Bᵀ`, exactly symmetric. For at most [`FEW_NOISE_INPUTS`] noise inputs it
+    /// is formed from the rows of `B` that have a nonzero entry (a shaping filter drives
+    /// only its own states: two of the paper vehicle's six), its lower triangle mirrored, and
+    /// is zero elsewhere: `r m² + r² m/2` products for `r` such rows, against `n m² + n² m`
+    /// for the full product.
+    fn noise_term(&mut self) {
+        let (n, m) = (self.state_dim(), self.noise_dim());
+        if m > FEW_NOISE_INPUTS {
+            // Many inputs: the blocked products, then symmetrized exactly.
+            product(&mut self.bw, &self.b, &self.w, false);
+            product(&mut self.q, &self.bw, &self.b, true);
+            for j in 0..n {
+                for i in (j + 1)..n {
+                    let s = 0.5 * (self.q[(i, j)] + self.q[(j, i)]);
+                    self.q[(i, j)] = s;
+                    self.q[(j, i)] = s;
+                }
+            }
+            return;
+        }
+        // Column slices (a `Mat`'s columns are contiguous): no per-entry index checks.
+        let (b, w) = (&self.b, &self.w);
+        self.rows.clear();
+        if m == 1 {
+            let col = b.col_as_slice(0);
+            self.rows.extend((0..n).filter(|&i| col[i] != 0.0));
+        } else {
+            self.rows
+                .extend((0..n).filter(|&i| (0..m).any(|k| b.col_as_slice(k)[i] != 0.0)));
+        }
+        for k in 0..m {
+            let bw = self.bw.col_as_slice_mut(k);
+            let wk = w.col_as_slice(k);
+            for &i in &self.rows {
+                bw[i] = (0..m).map(|l| b.col_as_slice(l)[i] * wk[l]).sum();
+            }
+        }
+        for j in 0..n {
+            self.q.col_as_slice_mut(j).fill(0.0);
+        }
+        for (r, &i) in self.rows.iter().enumerate() {
+            for &j in &self.rows[..=r] {
+                let s: f64 = (0..m)
+                    .map(|k| self.bw.col_as_slice(k)[i] * b.col_as_slice(k)[j])
+                    .sum();
+                self.q.col_as_slice_mut(j)[i] = s;
+                self.q.col_as_slice_mut(i)[j] = s;
+            }
+        }
     }
 
     /// For a cache of a time-invariant system: re-reads `A(t)`, `B(t)` and `W` from `system`
@@ -135,6 +180,10 @@ impl SystemMatrices {
         Ok(!same)
     }
 }
+
+/// Up to this many noise inputs `Q` is formed by plain loops over the nonzero rows of `B`;
+/// beyond, by the blocked products.
+const FEW_NOISE_INPUTS: usize = 8;
 
 /// The exponent bits of an `f64`: all set for an infinity or a NaN.
 const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
@@ -170,4 +219,74 @@ pub(crate) fn finite_at(what: &'static str, t: f64, m: faer::MatRef<'_, f64>) ->
 /// [`SystemMatrices::evaluate_if_changed`]).
 pub(crate) fn system_id<S: ?Sized>(system: &S) -> usize {
     (system as *const S).cast::<()>() as usize
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::system::StateSpace;
+
+    /// `B W Bᵀ` summed in plain double loops.
+    fn reference(b: &Mat<f64>, w: &Mat<f64>) -> Mat<f64> {
+        let (n, m) = (b.nrows(), b.ncols());
+        Mat::from_fn(n, n, |i, j| {
+            let mut s = 0.0;
+            for k in 0..m {
+                for l in 0..m {
+                    s += b[(i, k)] * w[(k, l)] * b[(j, l)];
+                }
+            }
+            s
+        })
+    }
+
+    /// `Q` against `B W Bᵀ` for one input, a few correlated inputs and more inputs than
+    /// [`FEW_NOISE_INPUTS`], with zero rows of `B` among nonzero ones: within round-off,
+    /// exactly symmetric, and exactly zero in the rows and columns `B` does not reach; a
+    /// second evaluation after `B` changed its zero rows leaves nothing of the first.
+    #[test]
+    fn noise_term_matches_the_full_product() {
+        let n = 7;
+        for m in [1, 3, FEW_NOISE_INPUTS + 1] {
+            let w = Mat::from_fn(m, m, |i, j| {
+                if i == j {
+                    2.0 + i as f64
+                } else {
+                    0.3 / (1.0 + (i + j) as f64)
+                }
+            });
+            let mut first: Option<SystemMatrices> = None;
+            for zero_rows in [[0usize, 3], [2, 6]] {
+                let b = Mat::from_fn(n, m, |i, k| {
+                    if zero_rows.contains(&i) {
+                        0.0
+                    } else {
+                        (1.0 + i as f64) * if (i + k) % 2 == 0 { 1.5 } else { -0.7 }
+                    }
+                });
+                let a = Mat::from_fn(n, n, |i, j| if i == j { -1.0 } else { 0.0 });
+                let sys = StateSpace::new(a, b.clone(), w.clone()).unwrap();
+                let mut mats = match first.take() {
+                    Some(mats) => mats,
+                    None => SystemMatrices::for_system(&sys).unwrap(),
+                };
+                mats.evaluate(&sys, 0.0).unwrap();
+                let want = reference(&b, &w);
+                for i in 0..n {
+                    for j in 0..n {
+                        let (q, r) = (mats.q[(i, j)], want[(i, j)]);
+                        assert!(
+                            (q - r).abs() <= 1e-14 * r.abs().max(1.0),
+                            "m = {m} ({i}, {j}): {q} {r}"
+                        );
+                        assert_eq!(q.to_bits(), mats.q[(j, i)].to_bits(), "m = {m}: symmetric");
+                        if zero_rows.contains(&i) || zero_rows.contains(&j) {
+                            assert_eq!(q, 0.0, "m = {m} ({i}, {j}) outside B's rows");
+                        }
+                    }
+                }
+                first = Some(mats);
+            }
+        }
+    }
 }

@@ -94,7 +94,9 @@ fn run(what: &str, t_end: f64) {
     let out = rows(&sys);
     let n = sys.state_dim();
     let grid = TimeGrid::spanning(0.0, t_end, 1e-3).unwrap();
-    let schedule = Schedule::EverySteps(10);
+    // `EVERY=K` records every K steps (default 10: every 10 ms).
+    let every = std::env::var("EVERY").map_or(10, |v| v.parse().unwrap());
+    let schedule = Schedule::EverySteps(every);
     let sn = SnCurve::new(5.0, 1e24).unwrap();
     let bandwidth = match what {
         "rec_fixed" => Some(Bandwidth::Fixed(0.5)),
@@ -146,7 +148,11 @@ fn run(what: &str, t_end: f64) {
                 // Recording only: without the end-of-run extremes and damage quadratures.
                 return;
             }
+            let started = std::time::Instant::now();
             let table = rec.finish().unwrap();
+            if std::env::var_os("TIMEFIN").is_some() {
+                eprintln!("finish {:.3} ms", 1e3 * started.elapsed().as_secs_f64());
+            }
             let r = &table.results;
             println!(
                 "E[max] Vanmarcke {:.15e} {:.15e}, P_f Vanmarcke {:.15e} {:.15e}, damage TB {:.15e}, frozen analyses {}",
