@@ -4,6 +4,7 @@ use super::LinearSystem;
 use crate::check;
 use crate::error::Result;
 use crate::linalg::small::product;
+use crate::linalg::small::product::SMALL_MATMUL_MAX;
 use faer::{Col, Mat};
 
 /// The matrices of a [`LinearSystem`] evaluated at one time `t`: `A(t)`, `B(t)`, `W`, the
@@ -101,15 +102,29 @@ impl SystemMatrices {
         Ok(())
     }
 
-    /// `Q = (B W) Bᵀ`, exactly symmetric. For at most [`FEW_NOISE_INPUTS`] noise inputs it
-    /// is formed from the rows of `B` that have a nonzero entry (a shaping filter drives
-    /// only its own states: two of the paper vehicle's six), its lower triangle mirrored, and
-    /// is zero elsewhere: `r m² + r² m/2` products for `r` such rows, against `n m² + n² m`
-    /// for the full product.
+    /// `Q = (B W) Bᵀ`, exactly symmetric. For at most [`FEW_NOISE_INPUTS`] noise inputs
+    /// reaching at most 16 states (the small products' limit) it is formed from the rows of
+    /// `B` that have a nonzero entry (a shaping filter drives only its own states: two of the
+    /// paper vehicle's six), its lower triangle mirrored, and is zero elsewhere:
+    /// `r m² + r² m/2` products for `r` such rows, against `n m² + n² m` for the full
+    /// product, which larger cases keep.
     fn noise_term(&mut self) {
         let (n, m) = (self.state_dim(), self.noise_dim());
-        if m > FEW_NOISE_INPUTS {
-            // Many inputs: the blocked products, then symmetrized exactly.
+        // The rows of B that have a nonzero entry.
+        self.rows.clear();
+        if m <= FEW_NOISE_INPUTS {
+            let b = &self.b;
+            if m == 1 {
+                let col = b.col_as_slice(0);
+                self.rows.extend((0..n).filter(|&i| col[i] != 0.0));
+            } else {
+                self.rows
+                    .extend((0..n).filter(|&i| (0..m).any(|k| b.col_as_slice(k)[i] != 0.0)));
+            }
+        }
+        if m > FEW_NOISE_INPUTS || self.rows.len() > SMALL_MATMUL_MAX {
+            // Many inputs or many driven states: the blocked products, then symmetrized
+            // exactly.
             product(&mut self.bw, &self.b, &self.w, false);
             product(&mut self.q, &self.bw, &self.b, true);
             for j in 0..n {
@@ -123,14 +138,6 @@ impl SystemMatrices {
         }
         // Column slices (a `Mat`'s columns are contiguous): no per-entry index checks.
         let (b, w) = (&self.b, &self.w);
-        self.rows.clear();
-        if m == 1 {
-            let col = b.col_as_slice(0);
-            self.rows.extend((0..n).filter(|&i| col[i] != 0.0));
-        } else {
-            self.rows
-                .extend((0..n).filter(|&i| (0..m).any(|k| b.col_as_slice(k)[i] != 0.0)));
-        }
         for k in 0..m {
             let bw = self.bw.col_as_slice_mut(k);
             let wk = w.col_as_slice(k);
@@ -240,14 +247,14 @@ mod tests {
         })
     }
 
-    /// `Q` against `B W Bᵀ` for one input, a few correlated inputs and more inputs than
-    /// [`FEW_NOISE_INPUTS`], with zero rows of `B` among nonzero ones: within round-off,
-    /// exactly symmetric, and exactly zero in the rows and columns `B` does not reach; a
-    /// second evaluation after `B` changed its zero rows leaves nothing of the first.
+    /// `Q` against `B W Bᵀ` for one input, a few correlated inputs, more inputs than
+    /// [`FEW_NOISE_INPUTS`] and more driven states than [`SMALL_MATMUL_MAX`], with zero rows
+    /// of `B` among nonzero ones: within round-off, exactly symmetric, and exactly zero in the
+    /// rows and columns `B` does not reach; a second evaluation after `B` changed its zero
+    /// rows leaves nothing of the first.
     #[test]
     fn noise_term_matches_the_full_product() {
-        let n = 7;
-        for m in [1, 3, FEW_NOISE_INPUTS + 1] {
+        for (n, m) in [(7, 1), (7, 3), (7, FEW_NOISE_INPUTS + 1), (SMALL_MATMUL_MAX + 4, 2)] {
             let w = Mat::from_fn(m, m, |i, j| {
                 if i == j {
                     2.0 + i as f64

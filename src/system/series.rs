@@ -49,7 +49,9 @@ use super::mechanical::Structure;
 use super::{Filter, LinearSystem, OutputMap};
 use crate::check;
 use crate::error::{Error, Result};
-use faer::{ColMut, Mat, MatMut, MatRef};
+use crate::linalg::small::product::SMALL_MATMUL_MAX;
+use faer::linalg::matmul::matmul;
+use faer::{Accum, ColMut, Mat, MatMut, MatRef, Par};
 use std::cell::RefCell;
 
 thread_local! {
@@ -281,9 +283,20 @@ impl<F: Filter, S: DrivenSystem> Series<F, S> {
             .drift_into(t, a.as_mut().submatrix_mut(0, 0, nx, nx));
         self.filter
             .drift_into(t, a.as_mut().submatrix_mut(nx, nx, nf, nf));
-        // The coupling block E_s C_f by plain loops, like `drift_rate_into`'s E_s Ċ_f: p is
-        // the structure's few inputs, and a general product's set-up (faer's allocates at
-        // these sizes) cost more than the product itself at every evaluation.
+        // The coupling block E_s C_f. At the small products' sizes by plain loops, like
+        // `drift_rate_into`'s E_s Ċ_f: a general product's set-up (faer's allocates there)
+        // cost more than the product itself at every evaluation; beyond, faer's kernel.
+        if nx.max(p).max(nf) > SMALL_MATMUL_MAX {
+            matmul(
+                a.as_mut().submatrix_mut(0, nx, nx, nf),
+                Accum::Replace,
+                es.as_ref(),
+                cf.as_ref(),
+                1.0,
+                Par::Seq,
+            );
+            return;
+        }
         for j in 0..nf {
             for k in 0..p {
                 let c = cf[(k, j)];
