@@ -254,7 +254,12 @@ mod tests {
     /// rows leaves nothing of the first.
     #[test]
     fn noise_term_matches_the_full_product() {
-        for (n, m) in [(7, 1), (7, 3), (7, FEW_NOISE_INPUTS + 1), (SMALL_MATMUL_MAX + 4, 2)] {
+        for (n, m) in [
+            (7, 1),
+            (7, 3),
+            (7, FEW_NOISE_INPUTS + 1),
+            (SMALL_MATMUL_MAX + 4, 2),
+        ] {
             let w = Mat::from_fn(m, m, |i, j| {
                 if i == j {
                     2.0 + i as f64

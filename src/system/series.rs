@@ -283,27 +283,35 @@ impl<F: Filter, S: DrivenSystem> Series<F, S> {
             .drift_into(t, a.as_mut().submatrix_mut(0, 0, nx, nx));
         self.filter
             .drift_into(t, a.as_mut().submatrix_mut(nx, nx, nf, nf));
-        // The coupling block E_s C_f. At the small products' sizes by plain loops, like
-        // `drift_rate_into`'s E_s Ċ_f: a general product's set-up (faer's allocates there)
-        // cost more than the product itself at every evaluation; beyond, faer's kernel.
-        if nx.max(p).max(nf) > SMALL_MATMUL_MAX {
-            matmul(
-                a.as_mut().submatrix_mut(0, nx, nx, nf),
-                Accum::Replace,
-                es.as_ref(),
-                cf.as_ref(),
-                1.0,
-                Par::Seq,
-            );
-            return;
-        }
-        for j in 0..nf {
-            for k in 0..p {
-                let c = cf[(k, j)];
-                if c != 0.0 {
-                    for i in 0..nx {
-                        a[(i, nx + j)] += es[(i, k)] * c;
-                    }
+        add_coupling(a, es.as_ref(), cf.as_ref());
+    }
+}
+
+/// Adds `E C` (`E` of `nx × p`, `C` of `p × nf`) into the coupling block
+/// `a[0..nx, nx..nx + nf]` of a series drift (or its rate). At the small products' sizes by
+/// plain loops that skip the zero entries of `C` (a filter's output rows are sparse): a
+/// general product's set-up, which allocates there in faer, cost more than the product at
+/// every evaluation. Beyond, faer's kernel.
+fn add_coupling(a: MatMut<'_, f64>, e: MatRef<'_, f64>, c: MatRef<'_, f64>) {
+    let mut a = a;
+    let (nx, p, nf) = (e.nrows(), e.ncols(), c.ncols());
+    if nx.max(p).max(nf) > SMALL_MATMUL_MAX {
+        matmul(
+            a.submatrix_mut(0, nx, nx, nf),
+            Accum::Add,
+            e,
+            c,
+            1.0,
+            Par::Seq,
+        );
+        return;
+    }
+    for j in 0..nf {
+        for k in 0..p {
+            let ckj = c[(k, j)];
+            if ckj != 0.0 {
+                for i in 0..nx {
+                    a[(i, nx + j)] += e[(i, k)] * ckj;
                 }
             }
         }
@@ -392,16 +400,7 @@ impl<F: Filter, S: DrivenSystem> LinearSystem for Series<F, S> {
                 return false;
             }
             self.structure.input_matrix_into(t, es.as_mut());
-            for j in 0..nf {
-                for k in 0..p {
-                    let c = cf_dot[(k, j)];
-                    if c != 0.0 {
-                        for i in 0..nx {
-                            a_dot[(i, nx + j)] += es[(i, k)] * c;
-                        }
-                    }
-                }
-            }
+            add_coupling(a_dot.as_mut(), es.as_ref(), cf_dot.as_ref());
             true
         })
     }
