@@ -292,6 +292,7 @@ impl<F: Filter, S: DrivenSystem> Series<F, S> {
 /// plain loops that skip the zero entries of `C` (a filter's output rows are sparse): a
 /// general product's set-up, which allocates there in faer, cost more than the product at
 /// every evaluation. Beyond, faer's kernel.
+#[inline(always)]
 fn add_coupling(a: MatMut<'_, f64>, e: MatRef<'_, f64>, c: MatRef<'_, f64>) {
     let mut a = a;
     let (nx, p, nf) = (e.nrows(), e.ncols(), c.ncols());
