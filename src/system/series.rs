@@ -289,9 +289,10 @@ impl<F: Filter, S: DrivenSystem> Series<F, S> {
 
 /// Adds `E C` (`E` of `nx × p`, `C` of `p × nf`) into the coupling block
 /// `a[0..nx, nx..nx + nf]` of a series drift (or its rate). At the small products' sizes by
-/// plain loops that skip the zero entries of `C` (a filter's output rows are sparse): a
-/// general product's set-up, which allocates there in faer, cost more than the product at
-/// every evaluation. Beyond, faer's kernel.
+/// plain loops (a general product's set-up, which allocates there in faer, cost more than
+/// the product at every evaluation), beyond by faer's kernel. No term is skipped: a
+/// non-finite entry of `E` reaches `A` even where `C` is zero (`0 · ∞` is NaN), so that the
+/// caller's finiteness check of `A(t)` sees it.
 #[inline(always)]
 fn add_coupling(a: MatMut<'_, f64>, e: MatRef<'_, f64>, c: MatRef<'_, f64>) {
     let mut a = a;
@@ -310,10 +311,8 @@ fn add_coupling(a: MatMut<'_, f64>, e: MatRef<'_, f64>, c: MatRef<'_, f64>) {
     for j in 0..nf {
         for k in 0..p {
             let ckj = c[(k, j)];
-            if ckj != 0.0 {
-                for i in 0..nx {
-                    a[(i, nx + j)] += e[(i, k)] * ckj;
-                }
+            for i in 0..nx {
+                a[(i, nx + j)] += e[(i, k)] * ckj;
             }
         }
     }
