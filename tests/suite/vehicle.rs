@@ -618,3 +618,41 @@ fn series_is_send_and_sync() {
         }
     });
 }
+
+/// The oscillator above whose input matrix turns infinite in the column of `u̇` after
+/// `t = 0.5`: a structure fault that `A(t)`'s finiteness check must see even when the
+/// filter does not drive that input (its `u̇` row of `C_f` is zero, and `0 · ∞` is NaN).
+struct BrokenInput;
+
+impl DrivenSystem for BrokenInput {
+    fn state_dim(&self) -> usize {
+        2
+    }
+    fn input_dim(&self) -> usize {
+        2
+    }
+    fn drift_into(&self, t: f64, a: MatMut<'_, f64>) {
+        Oscillator.drift_into(t, a);
+    }
+    fn input_matrix_into(&self, t: f64, e: MatMut<'_, f64>) {
+        let mut e = e;
+        let damper = if t > 0.5 { f64::INFINITY } else { 0.4 };
+        e.copy_from(mat![[0.0, 0.0], [4.0, damper]]);
+    }
+}
+
+#[test]
+fn a_non_finite_input_matrix_is_caught_where_the_filter_does_not_drive_it() {
+    let filter = model_f(V)
+        .with_outputs(mat![[1.0, 0.0], [0.0, 0.0]])
+        .unwrap();
+    let sys = Series::new(filter, BrokenInput).unwrap();
+    let mut m = SystemMatrices::for_system(&sys).unwrap();
+    m.evaluate(&sys, 0.0).unwrap();
+    match m.evaluate(&sys, 1.0) {
+        Err(Error::SystemNotFinite { what, t, row, .. }) => {
+            assert_eq!((what, t, row), ("drift A(t)", 1.0, 1));
+        }
+        other => panic!("expected SystemNotFinite, got {other:?}"),
+    }
+}
