@@ -475,3 +475,57 @@ impl<F: Filter, S: DrivenSystem> OutputMap for Series<F, S> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::add_coupling;
+    use crate::linalg::small::product::SMALL_MATMUL_MAX;
+    use faer::Mat;
+
+    /// The coupling block at the loops' sizes and beyond them (faer's kernel) against a
+    /// plain triple sum, added onto what the block held, the rest of `a` untouched; and a
+    /// non-finite entry of `E` reaches `A` where `C` is zero.
+    #[test]
+    fn coupling_block_adds_e_times_c_at_every_size() {
+        for (nx, p, nf) in [
+            (4, 1, 2),
+            (4, 2, 3),
+            (SMALL_MATMUL_MAX + 3, 2, 5),
+            (3, 2, 20),
+        ] {
+            let n = nx + nf;
+            let e = Mat::from_fn(nx, p, |i, k| 0.5 + i as f64 - 0.7 * k as f64);
+            let c = Mat::from_fn(p, nf, |k, j| {
+                if (k + j) % 3 == 0 {
+                    0.0
+                } else {
+                    1.0 + j as f64 * 0.1 - k as f64
+                }
+            });
+            let start = Mat::from_fn(n, n, |i, j| (i * n + j) as f64 * 1e-3);
+            let mut a = start.clone();
+            add_coupling(a.as_mut(), e.as_ref(), c.as_ref());
+            for j in 0..n {
+                for i in 0..n {
+                    let mut want = start[(i, j)];
+                    if i < nx && j >= nx {
+                        for k in 0..p {
+                            want += e[(i, k)] * c[(k, j - nx)];
+                        }
+                    }
+                    let got = a[(i, j)];
+                    assert!(
+                        (got - want).abs() <= 1e-13 * want.abs().max(1.0),
+                        "({nx}, {p}, {nf}) at ({i}, {j}): {got} against {want}"
+                    );
+                }
+            }
+            let mut bad = e.clone();
+            bad[(1, 0)] = f64::INFINITY;
+            let zero = Mat::<f64>::zeros(p, nf);
+            let mut a = start.clone();
+            add_coupling(a.as_mut(), bad.as_ref(), zero.as_ref());
+            assert!(a[(1, nx)].is_nan(), "({nx}, {p}, {nf}): 0 · ∞ must reach A");
+        }
+    }
+}
