@@ -170,6 +170,7 @@ impl PathStatistics {
                             value: 0.0,
                         });
                     }
+                    check::count("number of crossing time bins", bins)?;
                 }
                 Spec::FirstPassage { barrier, .. } => {
                     check::finite("first-passage barrier", barrier)?;
@@ -861,7 +862,9 @@ struct LanePassage {
 
 struct LaneRainflow {
     k: f64,
-    inv_c: f64,
+    /// The S–N constant `C` (divided by, not multiplied by its reciprocal: `1/C` overflows
+    /// for a subnormal `C`).
+    c: f64,
     stack: Vec<f64>,
     len: [usize; LANES],
     pending: [f64; LANES],
@@ -872,7 +875,7 @@ struct LaneRainflow {
 impl LaneRainflow {
     #[inline]
     fn cycle(&mut self, l: usize, range: f64, count: f64) {
-        self.damage[l] += count * (0.5 * range).powf(self.k) * self.inv_c;
+        self.damage[l] += count * (0.5 * range).powf(self.k) / self.c;
     }
 
     fn turning_point(&mut self, l: usize, x: f64) {
@@ -1030,7 +1033,7 @@ impl LaneStats {
                     s.rainflow_out.push(w);
                     s.rainflow.push(LaneRainflow {
                         k,
-                        inv_c: 1.0 / c,
+                        c,
                         stack: vec![0.0; LANES * RAINFLOW_CAPACITY],
                         len: [0; LANES],
                         pending: [0.0; LANES],

@@ -49,7 +49,7 @@ pub enum Method {
 /// The state at the start of the history.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Start {
-    /// From rest (`σ_x(0) = 0`): `L₀ = 1`.
+    /// From rest (`σ_x(0) = 0`): `L₀ = 1`, or 0 for a mean already beyond the barrier.
     Rest,
     /// From a stationary state: `L₀ = 1 − e^{−r₀²/2}` (Vanmarcke), the Gaussian probability of
     /// starting inside the safe domain (Poisson).
@@ -122,17 +122,35 @@ fn hazards_unchecked(p: &ResponsePoint, barrier: Barrier, b: f64) -> [f64; 2] {
             (PI / 2.0).sqrt(),
         ),
     };
-    let vanmarcke = if m.sigma_x == 0.0 || nu == 0.0 {
-        // A deterministic output or no crossings: the hazard is the rate, 0.
+    let vanmarcke = if m.sigma_x == 0.0 {
+        // A deterministic output: the hazard is the rate (0 unless the level is the mean).
         nu
     } else if r <= 0.0 {
+        // The level at or below the mean: certain failure, however small the crossing rate
+        // (which underflows to 0 once the level is some 38 σ below the mean).
         f64::INFINITY
+    } else if nu == 0.0 {
+        0.0
     } else {
-        let num = -(-c * p.q.powf(1.2) * r).exp_m1();
-        let den = -(-0.5 * r * r).exp_m1();
-        nu * num / den
+        clumped(nu, c * p.q.powf(1.2), r)
     };
     [nu, vanmarcke]
+}
+
+/// Vanmarcke's hazard `ν (1 − e^{−c r})/(1 − e^{−r²/2})` for `r > 0`, `c = k q^{1.2}`: 0 for
+/// `q = 0` (the ratio is 0 for every `r`), and for `r < 10⁻¹⁰⁰`, where `r²/2` would underflow
+/// the denominator to 0, its limit `2 ν c / r` (relative error `c r/2`).
+#[inline]
+pub(super) fn clumped(nu: f64, c: f64, r: f64) -> f64 {
+    if c == 0.0 {
+        0.0
+    } else if r < 1e-100 {
+        nu * (2.0 * c / r)
+    } else {
+        let num = -(-c * r).exp_m1();
+        let den = -(-0.5 * r * r).exp_m1();
+        nu * num / den
+    }
 }
 
 /// `L₀`, the probability of starting in the safe domain.
@@ -145,7 +163,15 @@ pub(crate) fn start_probability(
 ) -> f64 {
     let m = &p.moments;
     match start {
-        Start::Rest => 1.0,
+        // At rest the output is its mean: inside the safe domain or, with a mean already
+        // beyond the barrier, failed at the start.
+        Start::Rest => {
+            if barrier.exceeded(m.mean) {
+                0.0
+            } else {
+                1.0
+            }
+        }
         Start::Stationary => {
             if m.sigma_x == 0.0 {
                 return if barrier.exceeded(m.mean) { 0.0 } else { 1.0 };
@@ -180,11 +206,26 @@ pub(crate) fn validate_history(history: &[ResponsePoint]) -> Result<()> {
             hint: "pass at least one time point",
         });
     }
+    // The fields are public: every point is checked as its constructors would.
+    for p in history {
+        let m = &p.moments;
+        let moments = CrossingMoments::new(m.mean, m.mean_rate, m.sigma_x, m.sigma_dx, m.rho)?;
+        ResponsePoint::new(p.t, moments, p.q)?;
+    }
     for w in history.windows(2) {
-        if w[1].t.is_nan() || w[1].t <= w[0].t {
+        let dt = w[1].t - w[0].t;
+        if !(dt > 0.0) {
             return Err(Error::NonPositive {
                 what: "time step between consecutive history points (times must increase)",
-                value: w[1].t - w[0].t,
+                value: dt,
+            });
+        }
+        if !dt.is_finite() {
+            return Err(Error::NonFinite {
+                what: "time step between consecutive history points (the span overflows; shift or rescale the times)",
+                row: 0,
+                col: 0,
+                value: dt,
             });
         }
     }
@@ -195,8 +236,10 @@ pub(crate) fn validate_history(history: &[ResponsePoint]) -> Result<()> {
 /// the history (trapezoidal rule for the integral).
 ///
 /// # Errors
-/// [`Error::NonPositive`] for a bad barrier or non-increasing times, [`Error::InvalidModel`]
-/// for an empty history.
+/// [`Error::NonPositive`] for a bad barrier or non-increasing times, [`Error::NonFinite`] for
+/// times whose span overflows, [`Error::InvalidModel`] for an empty history, and the errors of
+/// [`CrossingMoments::new`] and [`ResponsePoint::new`] for a point whose (public) fields are
+/// out of their range.
 pub fn first_passage(
     history: &[ResponsePoint],
     barrier: Barrier,

@@ -32,7 +32,7 @@
 //! The values agree with the scalar arithmetic and with [`hazard`](super::hazard) to
 //! `10⁻¹³` relative per level (tested); the sum is taken in another order.
 
-use super::first_passage::ResponsePoint;
+use super::first_passage::{ResponsePoint, clumped};
 use super::special::{CROSSING_SERIES, crossing_factor};
 use crate::linalg::small::simd::dispatch;
 
@@ -196,18 +196,21 @@ impl PointHazard {
             )
         };
         let r = (b - self.mean.abs()) * self.inv_sigma;
-        let v = if nu == 0.0 {
-            0.0
-        } else if r <= 0.0 {
+        let v = if r <= 0.0 {
+            // At or below the mean: certain failure (as `first_passage::hazard`), even
+            // where the rate has underflowed to 0.
             f64::INFINITY
+        } else if nu == 0.0 {
+            0.0
         } else {
-            // 1 − e^{−r²/2}: from the Gaussian where it is at most e^{−1/2} (no
-            // cancellation beyond a factor 2.6), else by expm1.
-            let den = match gauss {
-                Some(g) if r >= 1.0 => 1.0 - g,
-                _ => -(-0.5 * r * r).exp_m1(),
-            };
-            nu * (-(-self.cq * r).exp_m1()) / den
+            match gauss {
+                // 1 − e^{−r²/2} from the Gaussian where it is at most e^{−1/2} (no
+                // cancellation beyond a factor 2.6).
+                Some(g) if r >= 1.0 && self.cq != 0.0 => {
+                    nu * (-(-self.cq * r).exp_m1()) / (1.0 - g)
+                }
+                _ => clumped(nu, self.cq, r),
+            }
         };
         [nu, v]
     }

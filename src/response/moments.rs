@@ -69,23 +69,37 @@ pub(crate) fn feedthrough(row: &[f64], b: MatRef<'_, f64>, w: MatRef<'_, f64>) -
     };
     let dot = |j: usize| column(j).0;
     let mut cb = [0.0f64; SMALL_NOISE];
-    let mut den = 0.0;
+    let mut ab = [0.0f64; SMALL_NOISE];
+    // The ratio is homogeneous of degree 0 in `c B` and in `W`: both are scaled to a largest
+    // entry of 1 first, so that the squares and the products with `W` neither underflow nor
+    // overflow (`B` of 1e-170 with `W` of 1e300 is a feedthrough of order 1).
+    let (mut scale, mut w_scale) = (0.0f64, 0.0f64);
     for j in 0..nb {
         let (cj, aj) = column(j);
-        den += aj * aj * w[(j, j)];
+        scale = scale.max(aj);
+        w_scale = w_scale.max(w[(j, j)].abs());
         if j < SMALL_NOISE {
             cb[j] = cj;
+            ab[j] = aj;
         }
+    }
+    if scale == 0.0 || w_scale == 0.0 {
+        return 0.0;
+    }
+    let at = |j: usize| (if j < SMALL_NOISE { cb[j] } else { dot(j) }) / scale;
+    let mut den = 0.0;
+    for j in 0..nb {
+        let aj = (if j < SMALL_NOISE { ab[j] } else { column(j).1 }) / scale;
+        den += aj * aj * (w[(j, j)] / w_scale);
     }
     if den <= 0.0 {
         return 0.0;
     }
     // c Q cᵀ = (c B) W (c B)ᵀ: O(n m + m²) instead of the O(n²) of Q.
-    let at = |j: usize| if j < SMALL_NOISE { cb[j] } else { dot(j) };
     let mut num = 0.0;
     for j in 0..nb {
         let cj = at(j);
-        num += cj * (0..nb).map(|l| w[(l, j)] * at(l)).sum::<f64>();
+        num += cj * (0..nb).map(|l| (w[(l, j)] / w_scale) * at(l)).sum::<f64>();
     }
     num.max(0.0).sqrt() / den.sqrt()
 }

@@ -88,11 +88,13 @@ impl TimeBins {
     /// `count` bins of `width` from `t0`.
     ///
     /// # Errors
-    /// [`Error::NonFinite`] for `t0`, [`Error::NonPositive`] for a bad width or zero count.
+    /// [`Error::NonFinite`] for `t0`, [`Error::NonPositive`] for a bad width or zero count,
+    /// [`Error::OutOfRange`] for more than 10⁹ bins.
     pub fn new(t0: f64, width: f64, count: usize) -> Result<Self> {
         check::finite("first bin start t0", t0)?;
         check::positive("bin width", width)?;
         check::positive("number of bins", count as f64)?;
+        check::count("number of bins", count)?;
         Ok(Self { t0, width, count })
     }
 

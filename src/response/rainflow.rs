@@ -91,7 +91,7 @@ impl Rainflow {
             if inner <= (b - a).abs() && inner <= (d - c).abs() {
                 sink(Cycle {
                     range: inner,
-                    mean: 0.5 * (b + c),
+                    mean: midpoint(b, c),
                     count: 1.0,
                 });
                 self.stack.truncate(l - 3);
@@ -115,12 +115,23 @@ impl Rainflow {
         for w in self.stack.windows(2) {
             sink(Cycle {
                 range: (w[1] - w[0]).abs(),
-                mean: 0.5 * (w[0] + w[1]),
+                mean: midpoint(w[0], w[1]),
                 count: 0.5,
             });
         }
         self.stack.clear();
         self.started = false;
+    }
+}
+
+/// `(a + b)/2` without overflow of the sum (for finite samples near `f64::MAX`).
+#[inline]
+fn midpoint(a: f64, b: f64) -> f64 {
+    let s = a + b;
+    if s.is_finite() {
+        0.5 * s
+    } else {
+        0.5 * a + 0.5 * b
     }
 }
 

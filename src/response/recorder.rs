@@ -220,14 +220,16 @@ impl DamagePoint {
     /// `α₂ ≤ α₁` (Hölder: `λ₂³ ≤ λ₁²λ₄` for any spectrum; with `α₁ ≤ 1` it gives
     /// `λ₂² ≤ λ₀λ₄`) to within `10⁻¹²` relative.
     fn new(l0: f64, l2: f64, q: f64, l4: Option<f64>) -> Result<Self> {
-        // q ∈ [0, 1], so the product is ≥ 0.
-        let l1 = (l0 * l2 * (1.0 - q * q)).sqrt();
+        // q ∈ [0, 1], so the factor is ≥ 0; square roots of each factor, so that no product
+        // of moments over- or underflows.
+        let (s0, s2) = (l0.sqrt(), l2.sqrt());
+        let l1 = s0 * s2 * (1.0 - q * q).sqrt();
         let moments = SpectralMoments::new(l0, l1, l2, None)?;
         let spectral = match l4 {
             Some(l4) if l0 > 0.0 && l2 > 0.0 => {
-                let a1 = l1 / (l0 * l2).sqrt();
+                let a1 = l1 / (s0 * s2);
                 // ∞ for λ₄ = 0 (a variance zero to round-off while λ₂ > 0): not spectral.
-                let a2 = l2 / (l0 * l4).sqrt();
+                let a2 = l2 / (s0 * l4.sqrt());
                 a2 <= a1 * (1.0 + 1e-12)
             }
             // A deterministic instant (its rate is 0) or an infinite λ₄ (the methods that
@@ -596,11 +598,10 @@ where
             let haz = hazards(&p, st.req.barrier)?;
             match st.points.last() {
                 None => {
-                    if st.req.start == Start::Stationary {
-                        for (i, method) in [Method::Poisson, Method::Vanmarcke].iter().enumerate() {
-                            st.l0[i] =
-                                1.0 - first_passage(&[p], st.req.barrier, *method, st.start())?[0];
-                        }
+                    // `L₀` (from rest: 0 only for a mean already beyond the barrier).
+                    for (i, method) in [Method::Poisson, Method::Vanmarcke].iter().enumerate() {
+                        st.l0[i] =
+                            1.0 - first_passage(&[p], st.req.barrier, *method, st.start())?[0];
                     }
                 }
                 Some(prev) => {
