@@ -147,6 +147,17 @@ impl ReliabilityRequest {
     }
 }
 
+/// What one record computes for one request before anything is stored.
+struct Pending {
+    point: ResponsePoint,
+    hazard: [f64; 2],
+    l0: [f64; 2],
+    spectrum: Option<DamagePoint>,
+    up_rate: f64,
+    sigma: f64,
+    mean: f64,
+}
+
 struct State {
     req: ReliabilityRequest,
     points: Vec<ResponsePoint>,
@@ -392,6 +403,8 @@ pub struct ReliabilityRecorder<'a, S: ?Sized, O: ?Sized> {
     /// The frozen bandwidth of the [`Bandwidth::Frozen`] and [`Bandwidth::FrozenWithin`]
     /// requests, shared by them.
     frozen: Option<FrozenBandwidth>,
+    /// One record's results per request, stored once all of them succeeded (capacity kept).
+    pending: Vec<Pending>,
 }
 
 impl<'a, S, O> ReliabilityRecorder<'a, S, O>
@@ -478,6 +491,7 @@ where
             envelopes: [None, None],
             frozen,
             ws: None,
+            pending: Vec::with_capacity(n),
         })
     }
 
@@ -533,7 +547,11 @@ where
         if !self.constant && self.ws.is_none() {
             self.ws = Some(RowsWorkspace::new(self.system, self.outputs)?);
         }
-        for (st, ser) in self.states.iter_mut().zip(&mut self.series) {
+        // Everything that can fail is computed for every request first; only then is
+        // anything stored, so that an error leaves every request's history as it was (a
+        // later record goes on from the same state for all of them).
+        self.pending.clear();
+        for st in self.states.iter_mut() {
             if let Some(prev) = st.points.last()
                 && t <= prev.t
             {
@@ -595,40 +613,60 @@ where
                 }
             };
             let p = ResponsePoint::new(t, cm, q)?;
-            let haz = hazards(&p, st.req.barrier)?;
-            match st.points.last() {
-                None => {
-                    // `L₀` (from rest: 0 only for a mean already beyond the barrier).
-                    for (i, method) in [Method::Poisson, Method::Vanmarcke].iter().enumerate() {
-                        st.l0[i] =
-                            1.0 - first_passage(&[p], st.req.barrier, *method, st.start())?[0];
-                    }
-                }
-                Some(prev) => {
-                    let dt = t - prev.t;
-                    for i in 0..2 {
-                        st.integral[i] += 0.5 * (st.hazard[i] + haz[i]) * dt;
-                    }
+            let hazard = hazards(&p, st.req.barrier)?;
+            let mut l0 = st.l0;
+            if st.points.is_empty() {
+                // `L₀` (from rest: 0 only for a mean already beyond the barrier).
+                for (i, method) in [Method::Poisson, Method::Vanmarcke].iter().enumerate() {
+                    l0[i] = 1.0 - first_passage(&[p], st.req.barrier, *method, st.start())?[0];
                 }
             }
-            st.hazard = haz;
-            if st.req.sn.is_some() {
-                st.spectra.push(DamagePoint::new(
+            let spectrum = match st.req.sn {
+                Some(_) => Some(DamagePoint::new(
                     m.sigma_x * m.sigma_x,
                     m.sigma_dx * m.sigma_dx,
                     q,
                     m.sigma_ddx.map(|s| s * s),
-                )?);
+                )?),
+                None => None,
+            };
+            let up_rate = up_crossing_rate(&cm, st.req.level)?;
+            self.pending.push(Pending {
+                point: p,
+                hazard,
+                l0,
+                spectrum,
+                up_rate,
+                sigma: m.sigma_x,
+                mean,
+            });
+        }
+        for ((st, ser), pen) in self
+            .states
+            .iter_mut()
+            .zip(&mut self.series)
+            .zip(self.pending.drain(..))
+        {
+            if let Some(prev) = st.points.last() {
+                let dt = t - prev.t;
+                for i in 0..2 {
+                    st.integral[i] += 0.5 * (st.hazard[i] + pen.hazard[i]) * dt;
+                }
             }
-            st.points.push(p);
+            st.l0 = pen.l0;
+            st.hazard = pen.hazard;
+            if let Some(sp) = pen.spectrum {
+                st.spectra.push(sp);
+            }
+            st.points.push(pen.point);
             let pf = |i: usize| 1.0 - st.l0[i] * (-st.integral[i]).exp();
             ser.t.push(t);
-            ser.sigma.push(m.sigma_x);
-            ser.mean.push(mean);
-            ser.up_rate.push(up_crossing_rate(&cm, st.req.level)?);
+            ser.sigma.push(pen.sigma);
+            ser.mean.push(pen.mean);
+            ser.up_rate.push(pen.up_rate);
             ser.pf_poisson.push(pf(0));
             ser.pf_vanmarcke.push(pf(1));
-            ser.q.push(q);
+            ser.q.push(pen.point.q);
         }
         Ok(())
     }

@@ -2,7 +2,7 @@
 //! the path statistics' input checks.
 
 use randvib::StateSpace;
-use randvib::faer::mat;
+use randvib::faer::{Mat, mat};
 use randvib::monte_carlo::{MonteCarlo, PathStatistics};
 use randvib::response::paths::TimeBins;
 use randvib::response::*;
@@ -219,4 +219,58 @@ fn histories_with_bad_points_or_overflowing_spans_are_refused() {
     let wide = [point(-1e308, 0.0, 0.5), point(1e308, 0.0, 0.5)];
     let r = first_passage(&wide, Barrier::Double(1.0), Method::Vanmarcke, Start::Rest);
     assert!(matches!(r, Err(Error::NonFinite { .. })), "{r:?}");
+}
+
+/// A record that fails for one request stores nothing for any: the requests' series stay in
+/// step, and recording goes on from the same state. The second request's pre-envelope
+/// bandwidth refuses a covariance three times the system's own; the first (fixed q) would
+/// have taken it.
+#[test]
+fn a_failed_record_leaves_every_request_as_it_was() {
+    use randvib::covariance::{Exponential, Schedule, TimeGrid, propagate};
+    let sys = StateSpace::new(
+        mat![[0.0, 1.0], [-4.0, -0.2]],
+        mat![[0.0], [1.0]],
+        mat![[2.0 * PI]],
+    )
+    .unwrap();
+    let c = mat![[1.0, 0.0]];
+    let reqs = vec![
+        ReliabilityRequest::new(0, 1.0, Barrier::Double(1.5)).with_bandwidth(Bandwidth::Fixed(0.3)),
+        ReliabilityRequest::new(0, 1.0, Barrier::Double(1.5)).with_bandwidth(Bandwidth::Envelope {
+            max_step: 0.01,
+            horizon: 5.0,
+        }),
+    ];
+    let mut rec = ReliabilityRecorder::new(&sys, &c, reqs).unwrap();
+    let mut k = Mat::<f64>::zeros(2, 2);
+    let grid = TimeGrid::new(0.0, 0.01, 300).unwrap();
+    let mut failures = 0;
+    propagate(
+        &sys,
+        &mut Exponential::new(&sys).unwrap(),
+        &grid,
+        k.as_mut(),
+        &Schedule::EverySteps(10),
+        |i, t, k| {
+            if i == 20 {
+                let wrong = Mat::from_fn(2, 2, |r, s| 3.0 * k[(r, s)]);
+                match rec.record(t, wrong.as_ref()) {
+                    Err(Error::InconsistentCovariance { .. }) => failures += 1,
+                    other => panic!("expected InconsistentCovariance, got {other:?}"),
+                }
+            }
+            rec.record(t, k).unwrap();
+        },
+    )
+    .unwrap();
+    assert_eq!(failures, 1);
+    let table = rec.finish().unwrap();
+    let (a, b) = (&table.results[0].series, &table.results[1].series);
+    assert_eq!(a.t.len(), 31);
+    assert_eq!(a.t, b.t, "the requests' times stay in step");
+    assert!(a.t.windows(2).all(|w| w[1] > w[0]));
+    // The first request's σ at the failed time is the system's, not the refused 3K's.
+    let i = a.t.iter().position(|&t| (t - 2.0).abs() < 1e-9).unwrap();
+    assert_eq!(a.sigma[i], b.sigma[i]);
 }
