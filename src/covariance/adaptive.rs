@@ -252,7 +252,7 @@ impl AdaptiveMagnus {
         let n = system.state_dim();
         Ok(Self {
             n,
-            stepper: Magnus6::new(system)?,
+            stepper: Magnus6::new(system)?.with_quadrature_estimate(),
             full: Mat::zeros(n, n),
             half: Mat::zeros(n, n),
         })
@@ -295,6 +295,7 @@ impl AdaptiveMagnus {
         check::finite("end time", t_end)?;
         check::positive("duration t_end − t0", t_end - t0)?;
         options.validate(t0, t_end)?;
+        self.stepper.forget_ends();
         let n = self.n;
         check::shape("initial covariance K(0)", k.as_ref(), n, n)?;
         check::psd("initial covariance K(0)", k.as_ref())?;
@@ -483,7 +484,9 @@ impl AdaptiveMagnus {
                 let si = k[(i, i)].abs().max(self.half[(i, i)].abs());
                 let d = self.full[(i, j)].abs();
                 delta = delta.max(d);
-                err = err.max(d / (atol + rtol * (si * sj).sqrt()));
+                // √K_ii √K_jj: the product of the variances over- or underflows beyond
+                // 1e±154.
+                err = err.max(d / (atol + rtol * (si.sqrt() * sj.sqrt())));
             }
         }
         if !err.is_finite() {

@@ -42,6 +42,7 @@ use super::{CovarianceSolver, Stepper, check_system, enter_step, finish_transiti
 use crate::discretize::Discretization;
 use crate::error::Result;
 use crate::linalg::small::{Acc, Op, by_size, dim, gemm};
+use crate::system::system_id;
 use crate::{LinearSystem, SystemMatrices};
 use faer::{Mat, MatMut, MatRef};
 
@@ -97,6 +98,13 @@ pub struct Magnus6 {
     handed_out: bool,
     /// Whether `delta` holds the estimate of the last step (false: time-invariant, zero).
     has_delta: bool,
+    /// Whether the estimate includes the quadrature term (the adaptive driver's setting:
+    /// two more evaluations, at the ends of the step, the start one shared with the previous
+    /// step's end).
+    quadrature_estimate: bool,
+    /// The system at the ends of steps, and the time and system each slot holds.
+    ends: [SystemMatrices; 2],
+    end_at: [Option<(f64, usize)>; 2],
     evaluations: usize,
 }
 
@@ -126,8 +134,54 @@ impl Magnus6 {
             next: z(),
             handed_out: false,
             has_delta: false,
+            quadrature_estimate: false,
+            ends: [
+                SystemMatrices::for_system(system)?,
+                SystemMatrices::for_system(system)?,
+            ],
+            end_at: [None, None],
             evaluations: 0,
         })
+    }
+
+    /// Makes the embedded estimate see the error of the Gauss quadrature as well (module
+    /// notes): the adaptive driver's setting. Forgets the end evaluations held.
+    pub(crate) fn with_quadrature_estimate(mut self) -> Self {
+        self.quadrature_estimate = true;
+        self.end_at = [None, None];
+        self
+    }
+
+    /// Forgets the end evaluations held (a new run: the system may have changed).
+    pub(crate) fn forget_ends(&mut self) {
+        self.end_at = [None, None];
+    }
+
+    /// The system at `t` (kept from the last step's end if that was `t`) and at `t + h` into
+    /// the two end slots; returns the slot of `t`.
+    fn evaluate_ends<S: LinearSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        h: f64,
+    ) -> Result<usize> {
+        let id = system_id(system);
+        let start = match self.end_at.iter().position(|&e| e == Some((t, id))) {
+            Some(i) => i,
+            None => {
+                self.end_at[0] = None;
+                self.evaluations += 1;
+                self.ends[0].evaluate(system, t)?;
+                self.end_at[0] = Some((t, id));
+                0
+            }
+        };
+        let end = 1 - start;
+        self.end_at[end] = None;
+        self.evaluations += 1;
+        self.ends[end].evaluate(system, t + h)?;
+        self.end_at[end] = Some((t + h, id));
+        Ok(start)
     }
 
     /// Forgets the cached transition of a time-invariant system. Never required for
@@ -182,7 +236,7 @@ impl Magnus6 {
     /// `Ω⁽⁶⁾` and `δΩ = Ω⁽⁶⁾ − Ω⁽⁴⁾` into their buffers, from the matrices at the three
     /// nodes.
     #[inline(always)]
-    fn magnus_generator<const N: usize>(&mut self, h: f64) {
+    fn magnus_generator<const N: usize>(&mut self, h: f64, start: Option<usize>) {
         let n = dim::<N>(self.n);
         let nn = n * n;
         let mut bufs = self.ws[..BUFFERS * nn].chunks_exact_mut(nn);
@@ -235,6 +289,31 @@ impl Magnus6 {
             oy[k] = a1y[k] + a3y[k] / 12.0 + dy[k] / 240.0;
             dx[k] = dx[k] / 240.0 + c1x[k] / 12.0;
             dy[k] = dy[k] / 240.0 + c1y[k] / 12.0;
+        }
+        // The quadrature term: Gauss (α₁ + α₃/12) less Simpson's rule on the ends and the
+        // midpoint, `h (M₀ + 4 M₂ + M_h)/6`, whose error `h⁵ M⁗/2880` is the fourth-order
+        // companion's own (the commutator terms vanish where the `M(t)` commute).
+        if let Some(start) = start {
+            let (ms, me) = (&self.ends[start], &self.ends[1 - start]);
+            for j in 0..n {
+                let (xs, x2, xe) = (
+                    ms.a.col_as_slice(j),
+                    m2.a.col_as_slice(j),
+                    me.a.col_as_slice(j),
+                );
+                let (ys, y2, ye) = (
+                    ms.q.col_as_slice(j),
+                    m2.q.col_as_slice(j),
+                    me.q.col_as_slice(j),
+                );
+                for i in 0..n {
+                    let k = i + j * n;
+                    let simpson_x = h * (xs[i] + 4.0 * x2[i] + xe[i]) / 6.0;
+                    let simpson_y = h * (ys[i] + 4.0 * y2[i] + ye[i]) / 6.0;
+                    dx[k] += (a1x[k] + a3x[k] / 12.0) - simpson_x;
+                    dy[k] += (a1y[k] + a3y[k] / 12.0) - simpson_y;
+                }
+            }
         }
     }
 }
@@ -301,9 +380,14 @@ impl<S: LinearSystem + ?Sized> CovarianceSolver<S> for Magnus6 {
             {
                 node.evaluate(system, t + (0.5 + c) * h)?;
             }
+            let start = if self.quadrature_estimate {
+                Some(self.evaluate_ends(system, t, h)?)
+            } else {
+                None
+            };
             let n = self.n;
             if n > 0 {
-                by_size!(n, N => self.magnus_generator::<N>(h));
+                by_size!(n, N => self.magnus_generator::<N>(h, start));
             }
             let nn = n * n;
             let (ox, oy) = self.ws[OMEGA * nn..(OMEGA + 2) * nn].split_at(nn);

@@ -214,7 +214,7 @@ pub(crate) fn validate_history(history: &[ResponsePoint]) -> Result<()> {
     }
     for w in history.windows(2) {
         let dt = w[1].t - w[0].t;
-        if !(dt > 0.0) {
+        if dt.is_nan() || dt <= 0.0 {
             return Err(Error::NonPositive {
                 what: "time step between consecutive history points (times must increase)",
                 value: dt,

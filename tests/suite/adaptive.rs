@@ -1076,3 +1076,84 @@ fn paper_rtol_scan() {
         }
     }
 }
+
+/// Systems whose `M(t)` commute at all times, where every commutator of the Magnus exponents
+/// vanishes and only the quadrature errs: a scalar `a(t) = −0.1 + sin t` without noise
+/// (`K = K₀ e^{2∫a}`), noise `Q(t) = 1 + 0.9 cos 3t` on `A = 0` (`K = T + 0.3 sin 3T`), and a
+/// nilpotent `A(t) = [[0, 1 + 0.5 sin t], [0, 0]]` without noise
+/// (`K₀₁ = K₀₀ g + K₀₁`, `g = ∫(1 + 0.5 sin)`, from `K₀ = I`). The estimate sees the
+/// quadrature error (Gauss against Simpson): within 10× the tolerance, where a commutator-only
+/// estimate took four steps over the whole run and erred by 10⁴.
+#[test]
+fn adaptive_sees_the_quadrature_error_of_commuting_systems() {
+    let t_end: f64 = 20.0;
+    let scalar = FnSystem::new(
+        1,
+        1,
+        |t: f64, mut a: MatMut<'_, f64>| a[(0, 0)] = -0.1 + t.sin(),
+        |_t: f64, mut b: MatMut<'_, f64>| b[(0, 0)] = 0.0,
+        mat![[1.0]],
+    )
+    .unwrap();
+    let noise = FnSystem::new(
+        1,
+        1,
+        |_t: f64, mut a: MatMut<'_, f64>| a[(0, 0)] = 0.0,
+        |t: f64, mut b: MatMut<'_, f64>| b[(0, 0)] = (1.0 + 0.9 * (3.0 * t).cos()).sqrt(),
+        mat![[1.0]],
+    )
+    .unwrap();
+    let nilpotent = FnSystem::new(
+        2,
+        1,
+        |t: f64, mut a: MatMut<'_, f64>| {
+            a.fill(0.0);
+            a[(0, 1)] = 1.0 + 0.5 * t.sin();
+        },
+        |_t: f64, mut b: MatMut<'_, f64>| b.fill(0.0),
+        mat![[1.0]],
+    )
+    .unwrap();
+    let g = t_end + 0.5 * (1.0 - t_end.cos());
+    let cases: [(&str, &dyn LinearSystem, Mat<f64>, Mat<f64>); 3] = [
+        (
+            "scalar",
+            &scalar,
+            mat![[1.0]],
+            mat![[(2.0 * (-0.1 * t_end + 1.0 - t_end.cos())).exp()]],
+        ),
+        (
+            "noise",
+            &noise,
+            mat![[0.0]],
+            mat![[t_end + 0.3 * (3.0 * t_end).sin()]],
+        ),
+        (
+            "nilpotent",
+            &nilpotent,
+            mat![[1.0, 0.0], [0.0, 1.0]],
+            mat![[1.0 + g * g, g], [g, 1.0]],
+        ),
+    ];
+    for (name, sys, k0, exact) in cases {
+        for rtol in [1e-6, 1e-9] {
+            let mut k = k0.clone();
+            let stats = propagate_adaptive(
+                sys,
+                0.0,
+                t_end,
+                k.as_mut(),
+                &Schedule::End,
+                &AdaptiveOptions::new(rtol, 1e-300),
+                |_, _, _| {},
+            )
+            .unwrap();
+            let err = scaled_error(k.as_ref(), &exact, rtol, 1e-300);
+            assert!(
+                err <= 10.0,
+                "{name}, rtol {rtol}: error {err:.3} × the tolerance in {} steps",
+                stats.accepted
+            );
+        }
+    }
+}
