@@ -65,11 +65,13 @@ pub(crate) struct Site {
 }
 
 /// `q = √(1 − λ₁²/(λ₀λ₂))`: 0 while `λ₀λ₂ = 0`; a ratio above `1 + allowance` (or NaN) is
-/// [`Error::InconsistentCovariance`], one within it gives `q = 0`.
+/// [`Error::InconsistentCovariance`], one within it gives `q = 0`. The ratio is formed as
+/// `a²`, `a = (λ₁/√λ₀)/√λ₂` (no product of moments, which would over- or underflow: any
+/// finite positive `λ₀, λ₂`).
 pub(crate) fn bandwidth(l0: f64, l1: f64, l2: f64, allowance: f64, site: Site) -> Result<f64> {
-    let d = l0 * l2;
-    if d > 0.0 && d.is_finite() {
-        let ratio = l1 * l1 / d;
+    if l0 > 0.0 && l2 > 0.0 && l0.is_finite() && l2.is_finite() {
+        let a = l1 / l0.sqrt() / l2.sqrt();
+        let ratio = a * a;
         if ratio <= 1.0 + allowance {
             return Ok((1.0 - ratio).max(0.0).sqrt());
         }
@@ -83,7 +85,8 @@ pub(crate) fn bandwidth(l0: f64, l1: f64, l2: f64, allowance: f64, site: Site) -
             hint: site.hint,
         });
     }
-    if d == 0.0 && l1.is_finite() {
+    let zero = |x: f64, other: f64| x == 0.0 && other.is_finite();
+    if (zero(l0, l2) || zero(l2, l0)) && l1.is_finite() {
         return Ok(0.0);
     }
     Err(Error::InconsistentCovariance {
@@ -91,7 +94,7 @@ pub(crate) fn bandwidth(l0: f64, l1: f64, l2: f64, allowance: f64, site: Site) -
         output: site.output,
         t: site.t,
         quantity: "λ₀λ₂ (must be finite and ≥ 0)",
-        ratio: d,
+        ratio: l0 * l2,
         allowance,
         hint: site.hint,
     })
@@ -111,7 +114,7 @@ pub(crate) fn bandwidth(l0: f64, l1: f64, l2: f64, allowance: f64, site: Site) -
 ///
 /// # Errors
 /// [`Error::NoDerivative`] if `c B ≠ 0`, [`Error::NonPositive`] for a bad step or zero
-/// steps, [`Error::InvalidVariance`] for a `λ₀` or `λ₂` that is NaN, infinite or negative
+/// steps, [`Error::OutOfRange`] for more than 10⁹ steps, [`Error::InvalidVariance`] for a `λ₀` or `λ₂` that is NaN, infinite or negative
 /// beyond round-off (`8nε |c| |K| |c|ᵀ`; within it the value is 0; output index 0 names the
 /// row `c`), [`Error::DimensionMismatch`] for a row of the wrong length, and the errors of the
 /// steppers and of the system's evaluation.
@@ -123,6 +126,7 @@ pub fn envelope_moments<S: LinearSystem + ?Sized>(
 ) -> Result<Vec<EnvelopeMoments>> {
     check::positive("time step h", h)?;
     check::positive("number of steps", steps as f64)?;
+    check::count("number of steps", steps)?;
     let n = system.state_dim();
     if c.len() != n {
         return Err(Error::DimensionMismatch {
@@ -137,7 +141,8 @@ pub fn envelope_moments<S: LinearSystem + ?Sized>(
     let mut env = PreEnvelope::new(system, 0.0, h * steps as f64, h, EnvelopeStart::Rest)?;
     let mut cov = Exponential::new(system)?;
     let mut k = Mat::<f64>::zeros(n, n);
-    let mut out = Vec::with_capacity(steps + 1);
+    // Reserved up to a bound: the run may stop early with an error.
+    let mut out = Vec::with_capacity(steps.min(1 << 16) + 1);
     out.push(EnvelopeMoments {
         t: 0.0,
         l0: 0.0,

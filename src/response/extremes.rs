@@ -1,6 +1,7 @@
 //! The distribution of the largest `|x|` over a run, its mean and standard deviation, and the
 //! classical stationary peak factors.
 
+use super::crossing::CrossingMoments;
 use super::first_passage::{
     Barrier, Method, ResponsePoint, Start, final_survival, validate_history,
 };
@@ -145,12 +146,86 @@ pub fn max_abs_stats_panels(
     stats_with(history, start, Some(panels.max(1)))
 }
 
+/// `x · 2ᵉ`, exact where the result and `x · 2^{⌊e/2⌋}` are normal numbers (the factors are
+/// exact powers of two for any `|e| ≤ 2148`).
+fn times_pow2(x: f64, e: i32) -> f64 {
+    let h = e / 2;
+    x * 2f64.powi(h) * 2f64.powi(e - h)
+}
+
+/// The history in units of `2ᵉ` (means, mean rates and standard deviations times `2⁻ᵉ`;
+/// times and correlations unchanged): the same process measured in other units, exactly.
+fn rescaled(history: &[ResponsePoint], e: i32) -> Vec<ResponsePoint> {
+    history
+        .iter()
+        .map(|p| {
+            let m = &p.moments;
+            ResponsePoint {
+                moments: CrossingMoments {
+                    mean: times_pow2(m.mean, -e),
+                    mean_rate: times_pow2(m.mean_rate, -e),
+                    sigma_x: times_pow2(m.sigma_x, -e),
+                    sigma_dx: times_pow2(m.sigma_dx, -e),
+                    rho: m.rho,
+                },
+                ..*p
+            }
+        })
+        .collect()
+}
+
+/// [`stats_at_unit_scale`] in units of the power of two `2ᵉ` nearest below the largest
+/// `|m| + σ_x` of the history (so that `E[max²]` and the levels neither overflow nor
+/// underflow), the mean and standard deviation multiplied back by `2ᵉ`: exact scalings, so a
+/// history already of order one gives the same bits as without them.
 fn stats_with(
     history: &[ResponsePoint],
     start: Start,
     panels: Option<usize>,
 ) -> Result<[ExtremeStats; 2]> {
     validate_history(history)?;
+    let scale = history
+        .iter()
+        .map(|p| p.moments.mean.abs() + p.moments.sigma_x)
+        .fold(0.0f64, f64::max);
+    if scale == 0.0 {
+        let zero = ExtremeStats {
+            mean: 0.0,
+            std: 0.0,
+        };
+        return Ok([zero; 2]);
+    }
+    // |m| + σ_x may overflow to ∞ (each is finite): its half does not.
+    let e = if scale.is_finite() {
+        scale.log2().floor() as i32
+    } else {
+        1023
+    };
+    if e == 0 {
+        return stats_at_unit_scale(history, start, panels);
+    }
+    let mut out = stats_at_unit_scale(&rescaled(history, e), start, panels)?;
+    for s in &mut out {
+        s.mean = times_pow2(s.mean, e);
+        s.std = times_pow2(s.std, e);
+        if !s.mean.is_finite() {
+            return Err(Error::OutOfRange {
+                what: "mean of the largest |x| (beyond the largest double: express the output in larger units)",
+                value: s.mean,
+                min: 0.0,
+                max: f64::MAX,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// [`max_abs_stats`] (both methods) of a history whose largest `|m| + σ_x` is of order one.
+fn stats_at_unit_scale(
+    history: &[ResponsePoint],
+    start: Start,
+    panels: Option<usize>,
+) -> Result<[ExtremeStats; 2]> {
     let scale = history
         .iter()
         .map(|p| p.moments.mean.abs() + p.moments.sigma_x)

@@ -27,14 +27,15 @@ impl SpectralMoments {
     ///
     /// # Errors
     /// [`Error::Negative`] / [`Error::NonFinite`] for a negative or non-finite moment, and
-    /// [`Error::OutOfRange`] if `λ₁² > λ₀ λ₂` or `λ₂² > λ₀ λ₄` (Cauchy–Schwarz).
+    /// [`Error::OutOfRange`] if `λ₁² > λ₀ λ₂` or `λ₂² > λ₀ λ₄` (Cauchy–Schwarz, checked as
+    /// `λ₁ ≤ √λ₀ √λ₂`: no product of moments, which would over- or underflow).
     pub fn new(l0: f64, l1: f64, l2: f64, l4: Option<f64>) -> Result<Self> {
         check::non_negative("spectral moment λ₀", l0)?;
         check::non_negative("spectral moment λ₁", l1)?;
         check::non_negative("spectral moment λ₂", l2)?;
         if let Some(l4) = l4 {
             check::non_negative("spectral moment λ₄", l4)?;
-            let max = (l0 * l4).sqrt();
+            let max = l0.sqrt() * l4.sqrt();
             if l2 > max * (1.0 + 1e-12) {
                 return Err(Error::OutOfRange {
                     what: "spectral moment λ₂ (must satisfy λ₂² ≤ λ₀λ₄)",
@@ -44,7 +45,7 @@ impl SpectralMoments {
                 });
             }
         }
-        let max = (l0 * l2).sqrt();
+        let max = l0.sqrt() * l2.sqrt();
         if l1 > max * (1.0 + 1e-12) {
             return Err(Error::OutOfRange {
                 what: "spectral moment λ₁ (must satisfy λ₁² ≤ λ₀λ₂)",
@@ -56,21 +57,28 @@ impl SpectralMoments {
         Ok(Self { l0, l1, l2, l4 })
     }
 
-    /// Vanmarcke's bandwidth `q = √(1 − λ₁²/(λ₀λ₂))` (0 for a deterministic output).
+    /// Vanmarcke's bandwidth `q = √(1 − λ₁²/(λ₀λ₂))` (0 for a deterministic output), with
+    /// `λ₁/√(λ₀λ₂) = (λ₁/√λ₀)/√λ₂` (no product of moments: any finite moments).
     pub fn q(&self) -> f64 {
         if self.l0 > 0.0 && self.l2 > 0.0 {
-            (1.0 - self.l1 * self.l1 / (self.l0 * self.l2))
-                .max(0.0)
-                .sqrt()
+            let a1 = self.l1 / self.l0.sqrt() / self.l2.sqrt();
+            (1.0 - a1 * a1).max(0.0).sqrt()
         } else {
             0.0
         }
     }
 
-    /// Mean zero up-crossing rate `ν₀⁺ = √(λ₂/λ₀)/(2π)` (0 for a deterministic output).
+    /// Mean zero up-crossing rate `ν₀⁺ = √(λ₂/λ₀)/(2π)` (0 for a deterministic output; as
+    /// `√λ₂/√λ₀` where the quotient `λ₂/λ₀` is not a normal number).
     pub fn zero_upcrossing_rate(&self) -> f64 {
         if self.l0 > 0.0 {
-            (self.l2 / self.l0).sqrt() / (2.0 * PI)
+            let ratio = self.l2 / self.l0;
+            let root = if ratio.is_normal() || self.l2 == 0.0 {
+                ratio.sqrt()
+            } else {
+                self.l2.sqrt() / self.l0.sqrt()
+            };
+            root / (2.0 * PI)
         } else {
             0.0
         }
@@ -319,7 +327,7 @@ impl FrozenSpectra {
         };
         let basis = self.basis.as_ref().map_err(Clone::clone)?;
         let (l1, magnitude) = basis.lambda1(c);
-        let l1 = within_bounds(l1, (l0 * l2).sqrt(), basis.condition, magnitude, n)?;
+        let l1 = within_bounds(l1, l0.sqrt() * l2.sqrt(), basis.condition, magnitude, n)?;
         Ok(SpectralMoments { l0, l1, l2, l4 })
     }
 }

@@ -1115,7 +1115,8 @@ fn adaptive_sees_the_quadrature_error_of_commuting_systems() {
     )
     .unwrap();
     let g = t_end + 0.5 * (1.0 - t_end.cos());
-    let cases: [(&str, &dyn LinearSystem, Mat<f64>, Mat<f64>); 3] = [
+    type Case<'a> = (&'a str, &'a dyn LinearSystem, Mat<f64>, Mat<f64>);
+    let cases: [Case<'_>; 3] = [
         (
             "scalar",
             &scalar,

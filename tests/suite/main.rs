@@ -47,6 +47,7 @@ mod rail_vehicle;
 mod response;
 mod response_alloc;
 mod response_envelope;
+mod response_extreme_scales;
 mod response_far_levels;
 mod response_frozen;
 mod response_mc;
