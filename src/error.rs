@@ -278,6 +278,17 @@ pub enum Error {
         cause: &'static str,
     },
 
+    /// An adaptive run spent its step budget before the end time.
+    #[error(
+        "the adaptive run spent its budget of {budget} steps (accepted and rejected) at t = {t} before the end time: the tolerance is too tight for this system (or the system is very stiff there); loosen rtol/atol, or raise AdaptiveOptions::max_steps"
+    )]
+    StepBudget {
+        /// The last accepted time.
+        t: f64,
+        /// The budget (`AdaptiveOptions::max_steps`).
+        budget: usize,
+    },
+
     /// A run's covariance grew to the edge of the floating-point range: the system is
     /// unstable around `t` (or its units are badly scaled).
     #[error(

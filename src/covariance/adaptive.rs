@@ -108,7 +108,14 @@ pub struct AdaptiveOptions {
     pub max_step: Option<f64>,
     /// Times at which the system is not smooth; steps land on them and never straddle them.
     pub breakpoints: Vec<f64>,
+    /// The most steps (accepted and rejected) a run may take before it stops with
+    /// [`Error::StepBudget`] (default [`DEFAULT_MAX_STEPS`]): a tolerance a system cannot meet
+    /// at a reasonable cost ends the run instead of running on for hours.
+    pub max_steps: usize,
 }
+
+/// The default step budget of an adaptive run (the paper's 120 s run takes 4,500–7,400 steps).
+pub const DEFAULT_MAX_STEPS: usize = 10_000_000;
 
 impl AdaptiveOptions {
     /// Relative tolerance `rtol` and absolute tolerance `atol`, no breakpoints.
@@ -119,7 +126,14 @@ impl AdaptiveOptions {
             initial_step: None,
             max_step: None,
             breakpoints: Vec::new(),
+            max_steps: DEFAULT_MAX_STEPS,
         }
+    }
+
+    /// With this step budget (accepted and rejected steps).
+    pub fn with_max_steps(mut self, steps: usize) -> Self {
+        self.max_steps = steps;
+        self
     }
 
     /// With these breakpoints (any order).
@@ -156,7 +170,19 @@ impl AdaptiveOptions {
         }
         if let Some(h) = self.max_step {
             check::positive("largest step", h)?;
+            // The smallest step the run can resolve anywhere in [t0, t_end] (the driver's
+            // `h_min` at the end time): a smaller largest step would not advance `t`.
+            let resolution = 1e3 * f64::EPSILON * t0.abs().max(t_end.abs()).max(t_end - t0);
+            if h < resolution {
+                return Err(Error::OutOfRange {
+                    what: "largest step (below the resolution of the time axis over the run: shift the time origin or allow a larger step)",
+                    value: h,
+                    min: resolution,
+                    max: f64::INFINITY,
+                });
+            }
         }
+        check::positive("step budget max_steps", self.max_steps as f64)?;
         for &b in &self.breakpoints {
             if !(b >= t0 && b <= t_end) {
                 return Err(Error::OutOfRange {
@@ -272,6 +298,7 @@ impl AdaptiveMagnus {
     /// [`propagate`](super::propagate); [`Error::StepSizeUnderflow`] naming the time when the
     /// tolerance cannot be met with a resolvable step; [`Error::Diverged`] naming the time
     /// when the covariance grows towards overflow (the system is unstable there);
+    /// [`Error::StepBudget`] when [`AdaptiveOptions::max_steps`] steps did not reach the end;
     /// [`Error::SystemNotFinite`] naming the time at which the system is not finite; and the
     /// stepper's errors.
     #[allow(clippy::too_many_arguments)]
@@ -360,9 +387,17 @@ impl AdaptiveMagnus {
         .min(h_max);
         let mut t = t0;
         let mut err_prev = 1e-4f64;
+        let mut previous_variance = largest_variance(k.as_ref());
         let mut rejected_last = false;
         for &stop in &stops {
             while t < stop {
+                if stats.accepted + stats.rejected >= options.max_steps {
+                    stats.evaluations = self.stepper.evaluations() - evaluations_before;
+                    return Err(Error::StepBudget {
+                        t,
+                        budget: options.max_steps,
+                    });
+                }
                 let h_min = 1e3 * f64::EPSILON * t.abs().max(span);
                 let remaining = stop - t;
                 // Land on the stop: stretch by up to 10 %, or halve the remainder rather than
@@ -396,7 +431,11 @@ impl AdaptiveMagnus {
                     t = if lands { stop } else { t + h_try };
                     copy_mat(k.as_mut(), self.half.as_ref());
                     let variance = largest_variance(k.as_ref());
-                    if variance > DIVERGED {
+                    // Large and growing: a large covariance that decays (a start near the
+                    // edge of the range, a huge noise intensity) is not a divergence.
+                    let growing = variance > previous_variance;
+                    previous_variance = variance;
+                    if variance > DIVERGED && growing {
                         stats.evaluations = self.stepper.evaluations() - evaluations_before;
                         return Err(Error::Diverged { t, variance });
                     }

@@ -53,7 +53,8 @@ mod theta;
 
 pub use crate::time::{Schedule, Stepper, TimeGrid};
 pub use adaptive::{
-    AdaptiveMagnus, AdaptiveOptions, AdaptiveStats, ObservationError, propagate_adaptive,
+    AdaptiveMagnus, AdaptiveOptions, AdaptiveStats, DEFAULT_MAX_STEPS, ObservationError,
+    propagate_adaptive,
 };
 pub use cascade::CascadeExponential;
 pub use driver::{StdHistory, StdRecorder, output_std, propagate};

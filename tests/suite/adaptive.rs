@@ -1158,3 +1158,71 @@ fn adaptive_sees_the_quadrature_error_of_commuting_systems() {
         }
     }
 }
+
+/// A largest step the time axis cannot resolve is refused up front (it never advanced `t`:
+/// the run hung); a run that needs more steps than its budget stops with
+/// `Error::StepBudget` naming the time, observations before it delivered; a large covariance
+/// that decays is not a divergence.
+#[test]
+fn adaptive_refuses_unresolvable_steps_spends_a_bounded_budget_and_lets_large_decays_be() {
+    let sys = ltv3();
+    let mut k = k0_3();
+    let r = propagate_adaptive(
+        &sys,
+        1.0,
+        2.0,
+        k.as_mut(),
+        &Schedule::End,
+        &AdaptiveOptions::new(1e-6, 1e-12).with_max_step(1e-300),
+        |_, _, _| {},
+    );
+    assert!(matches!(r, Err(Error::OutOfRange { .. })), "{r:?}");
+
+    let mut k = k0_3();
+    let mut seen = Vec::new();
+    let r = propagate_adaptive(
+        &sys,
+        0.0,
+        10.0,
+        k.as_mut(),
+        &Schedule::Times(vec![0.0, 1e-3, 9.0]),
+        &AdaptiveOptions::new(1e-10, 1e-16).with_max_steps(20),
+        |_, t, _| seen.push(t),
+    );
+    match r {
+        Err(Error::StepBudget { t, budget }) => {
+            assert_eq!(budget, 20);
+            assert!(t > 0.0 && t < 9.0, "t = {t}");
+        }
+        other => panic!("expected StepBudget, got {other:?}"),
+    }
+    assert_eq!(seen, [0.0, 1e-3], "the observations before the stop are delivered");
+    assert!(matches!(
+        propagate_adaptive(
+            &sys,
+            0.0,
+            1.0,
+            k0_3().as_mut(),
+            &Schedule::End,
+            &AdaptiveOptions::new(1e-6, 1e-12).with_max_steps(0),
+            |_, _, _| {},
+        ),
+        Err(Error::NonPositive { .. })
+    ));
+
+    // y' = −y + w from K(0) = 1e290: K(t) = 1e290 e^{−2t} + (1 − e^{−2t}).
+    let decay = StateSpace::new(mat![[-1.0]], mat![[1.0]], mat![[2.0]]).unwrap();
+    let mut k = mat![[1e290]];
+    propagate_adaptive(
+        &decay,
+        0.0,
+        5.0,
+        k.as_mut(),
+        &Schedule::End,
+        &AdaptiveOptions::new(1e-8, 1e-12),
+        |_, _, _| {},
+    )
+    .unwrap();
+    let exact = 1e290 * (-10.0f64).exp() + (1.0 - (-10.0f64).exp());
+    assert!((k[(0, 0)] - exact).abs() <= 1e-12 * exact, "{} {exact}", k[(0, 0)]);
+}
