@@ -5,12 +5,22 @@
 //! times at which an observer sees the state; the loop (`for_each_chunk`, crate-internal) turns
 //! grid and observation times into one sequence of steps:
 //!
-//! - an observation time within $10^{-9} h$ of a grid point is taken at that grid point;
+//! - an observation time within $10^{-9} h$ of a grid point is taken at that grid point (as
+//!   is one between the exact grid time `t0 + i·h` and its rounded value, which `time(i)`
+//!   and [`Schedule::EverySteps`] report);
 //! - an observation time between grid points is **landed on exactly**: the step it falls in
 //!   is split in two, `[t_i, t_obs]` and `[t_obs, t_{i+1}]`, and the grid continues unchanged
 //!   afterwards (the split never shifts later grid points);
 //! - every other step has length exactly `h`, so time-invariant systems reuse one cached
 //!   factorization.
+//!
+//! **Resolution.** A grid's step must be resolvable on its time axis: every constructor
+//! refuses `h < 10³ ε max(|t0|, |t_end|)` (the floor the adaptive driver puts under its steps),
+//! so the rounding of any grid time is below 10⁻³ of a step. The step sequence advances by
+//! offsets from `t0` (whole steps of exactly `h`, split steps measured from `t0`), so the
+//! duration integrated to a grid point `i` is `i·h` and to an observation time `t` is
+//! `t − t0`, and a run takes exactly [`TimeGrid::steps`] grid steps. Start times far from zero
+//! (a date in seconds, say) are best shifted: measure time from `t0 = 0`.
 //!
 //! The observer receives the time **as requested** (`3.3`, not `3.3000000000000003`), so a
 //! history keyed by time returns the times the user asked for.
@@ -51,6 +61,10 @@ const MAX_STEPS: f64 = check::MAX_COUNT as f64;
 pub const MAX_OBSERVATIONS: usize = 100_000_000;
 /// Relative tolerance, in units of `h`, for matching a time to a grid point.
 pub(crate) const TIME_RTOL: f64 = 1e-9;
+/// Smallest step a grid accepts, relative to `max(|t0|, |t_end|)`: `10³ ε`, as the adaptive
+/// driver's floor. A grid time `t0 + i·h` is rounded by up to `ε max(|t0|, |t_end|)`, so this
+/// keeps the times a run reports within 10⁻³ of a step of the times it integrates to.
+const TIME_RESOLUTION: f64 = 1e3 * f64::EPSILON;
 
 /// A time grid `t_i = t0 + i h`, `i = 0..=steps`.
 ///
@@ -72,12 +86,16 @@ impl TimeGrid {
     /// # Errors
     /// [`Error::NonFinite`] for a non-finite `t0` or an end time `t0 + steps·h` that
     /// overflows, [`Error::NonPositive`] for a non-positive or non-finite `h`,
-    /// [`Error::OutOfRange`] for more than 10⁹ steps.
+    /// [`Error::OutOfRange`] for more than 10⁹ steps or for a step the time axis cannot
+    /// resolve, `h < 10³ ε max(|t0|, |t_end|)` (see the [module notes](crate::time): shift
+    /// the time origin towards 0).
     pub fn new(t0: f64, h: f64, steps: usize) -> Result<Self> {
         check::finite("start time t0", t0)?;
         check::positive("step h", h)?;
         check_step_count(steps as f64)?;
-        check::finite("end time t0 + steps·h", t0 + steps as f64 * h)?;
+        let t_end = t0 + steps as f64 * h;
+        check::finite("end time t0 + steps·h", t_end)?;
+        check_resolution(h, t0, t_end)?;
         Ok(Self {
             t0,
             h,
@@ -92,7 +110,8 @@ impl TimeGrid {
     ///
     /// # Errors
     /// As [`TimeGrid::new`], [`Error::NonPositive`] if `t_end <= t0` (or the duration
-    /// overflows), [`Error::OutOfRange`] for more than 10⁹ steps.
+    /// overflows), [`Error::OutOfRange`] for more than 10⁹ steps or for an adjusted step the
+    /// time axis cannot resolve (as [`TimeGrid::new`]).
     pub fn spanning(t0: f64, t_end: f64, h: f64) -> Result<Self> {
         check::finite("start time t0", t0)?;
         check::finite("end time", t_end)?;
@@ -113,12 +132,16 @@ impl TimeGrid {
         check::finite("start time t0", t0)?;
         check::finite("end time", t_end)?;
         check::positive("step h", h)?;
-        check::positive("duration t_end − t0", t_end - t0)?;
+        let duration = t_end - t0;
+        check::positive("duration t_end − t0", duration)?;
         let tol = TIME_RTOL * h;
-        let estimate = ((t_end - tol - t0) / h).ceil().max(1.0);
+        let estimate = ((duration - tol) / h).ceil().max(1.0);
         check_step_count(estimate)?;
-        // The smallest k ≥ 1 with t0 + k h past t_end − tol, evaluated as the loop does.
-        let past = |k: usize| t0 + k as f64 * h > t_end - tol;
+        check_resolution(h, t0, t_end)?;
+        // The smallest k ≥ 1 with the offset k h at or past t_end − t0 − tol, in the offsets
+        // the step loop uses (so the last step, from offset (k − 1) h to t_end − t0, is not
+        // empty even where the subtraction of tol rounds away).
+        let past = |k: usize| k as f64 * h >= duration - tol;
         let mut steps = estimate as usize;
         while steps > 1 && past(steps - 1) {
             steps -= 1;
@@ -192,6 +215,35 @@ impl TimeGrid {
     /// Tolerance for matching a time to a grid point.
     pub(crate) fn tol(&self) -> f64 {
         TIME_RTOL * self.h
+    }
+}
+
+/// Refuses a step `h` below the resolution of the time axis from `t0` to `t_end`,
+/// `10³ ε max(|t0|, |t_end|)`: its grid times `t0 + i·h` would be rounded by a sizeable
+/// fraction of a step (or collapse onto each other), so the times a run reports and the
+/// duration it integrates would disagree.
+fn check_resolution(h: f64, t0: f64, t_end: f64) -> Result<()> {
+    let h_min = TIME_RESOLUTION * t0.abs().max(t_end.abs());
+    if h < h_min {
+        return Err(Error::OutOfRange {
+            what: "step h (below the resolution of the time axis, 10³ ε max(|t0|, |t_end|): \
+                   shift the time origin, e.g. measure time from t0 = 0, or take a larger step)",
+            value: h,
+            min: h_min,
+            max: f64::INFINITY,
+        });
+    }
+    Ok(())
+}
+
+impl TimeGrid {
+    /// Offset from `t0` of grid point `i`: `i·h`, or `t_end − t0` for the explicitly placed
+    /// end of an [`ending_at`](Self::ending_at) grid.
+    fn offset(&self, i: usize) -> f64 {
+        match self.end {
+            Some(end) if i >= self.steps => end - self.t0,
+            _ => i as f64 * self.h,
+        }
     }
 
     /// Checks that the observation time `t` lies in `[t0, t_end]` (within the matching
@@ -374,17 +426,25 @@ pub(crate) struct Step {
 
 /// The step sequence of a run: the grid, with steps split at observation times between grid
 /// points (see the module notes). Generated lazily; cheap per step.
+///
+/// It advances by offsets from `t0` (`i·h` at grid point `i`, `t − t0` at an observation
+/// time `t`), not by differences of rounded times: step lengths add up to the offset reached,
+/// a step is split only where both parts have positive length in these offsets, and it stops
+/// after exactly `grid.steps()` grid steps.
 pub(crate) struct Steps<'a> {
     grid: TimeGrid,
-    t_end: f64,
     tol: f64,
     times: &'a [f64],
+    /// Grid points passed.
     k: usize,
+    /// The time reached (a grid time `t0 + k·h` or an observation time).
     t: f64,
+    /// Its offset from `t0`.
+    offset: f64,
     next_obs: usize,
     prev_on_grid: bool,
-    /// Largest number of observation times within `2 tol` of each other: a step collects
-    /// every time within `tol` of its end.
+    /// Largest number of observation times within `2 tol` (plus the rounding of a grid time)
+    /// of each other: a step collects every time within `tol` of its end.
     max_same: usize,
     /// The observations at the start time.
     initial: Range<usize>,
@@ -394,21 +454,24 @@ impl<'a> Steps<'a> {
     /// The steps over `grid` observing at the sorted `times` (duplicates allowed).
     pub fn new(grid: &TimeGrid, times: &'a [f64]) -> Self {
         let tol = grid.tol();
+        let t0 = grid.t0();
+        // A step to a grid point also collects the times up to that point as rounded.
+        let window = 2.0 * tol + 4.0 * f64::EPSILON * t0.abs().max(grid.t_end().abs());
         let mut max_same = 1;
         let mut lo = 0;
         for hi in 0..times.len() {
-            while times[hi] - times[lo] > 2.0 * tol {
+            while (times[hi] - t0) - (times[lo] - t0) > window {
                 lo += 1;
             }
             max_same = max_same.max(hi - lo + 1);
         }
         let mut steps = Self {
             grid: *grid,
-            t_end: grid.t_end(),
             tol,
             times,
             k: 0,
-            t: grid.t0(),
+            t: t0,
+            offset: 0.0,
             next_obs: 0,
             prev_on_grid: true,
             max_same,
@@ -436,7 +499,10 @@ impl<'a> Steps<'a> {
     /// The observations at the current time not yet handed out.
     fn take_observations(&mut self) -> Range<usize> {
         let lo = self.next_obs;
-        while self.next_obs < self.times.len() && self.times[self.next_obs] <= self.t + self.tol {
+        while let Some(&t_obs) = self.times.get(self.next_obs) {
+            if !(t_obs <= self.t || t_obs - self.grid.t0 <= self.offset + self.tol) {
+                break;
+            }
             self.next_obs += 1;
         }
         lo..self.next_obs
@@ -447,35 +513,39 @@ impl Iterator for Steps<'_> {
     type Item = Step;
 
     fn next(&mut self) -> Option<Step> {
-        if self.t >= self.t_end - self.tol {
+        if self.k >= self.grid.steps {
             return None;
         }
-        let mut tg = self.grid.t0 + (self.k + 1) as f64 * self.h();
-        let last = tg > self.t_end - self.tol;
-        if last {
-            tg = self.t_end;
-        }
-        let mut target = tg;
+        let last = self.k + 1 == self.grid.steps;
+        let mut target = self.grid.time(self.k + 1);
+        let mut target_offset = self.grid.offset(self.k + 1);
         let mut on_grid = true;
-        if self.next_obs < self.times.len() && self.times[self.next_obs] < tg - self.tol {
-            target = self.times[self.next_obs];
-            on_grid = false;
+        if let Some(&t_obs) = self.times.get(self.next_obs) {
+            // Split at t_obs if it lies before the grid point both as an offset (so both
+            // parts are non-empty) and as a time (a time at or past the grid point as rounded,
+            // `t0 + (k + 1)·h`, is that grid point: no sliver step for `EverySteps`).
+            let obs_offset = t_obs - self.grid.t0;
+            if obs_offset < target_offset - self.tol && t_obs < target {
+                (target, target_offset, on_grid) = (t_obs, obs_offset, false);
+            }
         }
         let t = self.t;
         // A whole grid step has length exactly h (so time-invariant systems reuse one
         // factorization); the explicitly placed last step of an `ending_at` grid does not.
         let whole = on_grid && self.prev_on_grid && !(last && self.grid.end.is_some());
+        let h = if whole {
+            self.h()
+        } else {
+            target_offset - self.offset
+        };
         self.prev_on_grid = on_grid;
         self.t = target;
+        self.offset = target_offset;
         if on_grid {
             self.k += 1;
         }
         let obs = self.take_observations();
-        Some(Step {
-            t,
-            h: if whole { self.h() } else { target - t },
-            obs,
-        })
+        Some(Step { t, h, obs })
     }
 }
 

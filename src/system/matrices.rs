@@ -77,7 +77,10 @@ impl SystemMatrices {
     /// [`Error::DimensionMismatch`](crate::Error::DimensionMismatch) if the system's dimensions
     /// differ from the workspace's, [`Error::NonFinite`](crate::Error::NonFinite) for a
     /// non-finite `W`, [`Error::SystemNotFinite`](crate::Error::SystemNotFinite) (naming `t`)
-    /// if `A(t)`, `B(t)` or `f(t)` has a non-finite entry.
+    /// if `A(t)`, `B(t)`, `f(t)` or the noise term `Q(t) = B W Bᵀ` has a non-finite entry
+    /// (`Q` overflows for a finite but huge `B(t)` or `W`). After an error the workspace's
+    /// matrices are unspecified, and [`evaluate_if_changed`](Self::evaluate_if_changed)
+    /// evaluates afresh.
     pub fn evaluate<S: LinearSystem + ?Sized>(&mut self, system: &S, t: f64) -> Result<()> {
         let n = self.state_dim();
         let m = self.noise_dim();
@@ -95,6 +98,17 @@ impl SystemMatrices {
         system.diffusion_into(t, self.b.as_mut());
         finite_at("diffusion B(t)", t, self.b.as_ref())?;
         self.noise_term();
+        if let Err(e) = finite_at(
+            "noise term Q(t) = B W Bᵀ (it overflows although B(t) and W are finite: rescale \
+             the units of the states or of the noise)",
+            t,
+            self.q.as_ref(),
+        ) {
+            // A, B and W are finite and would compare equal on the next call: spoil B so that
+            // `evaluate_if_changed` evaluates (and fails) again instead of trusting a cache.
+            self.b.fill(f64::NAN);
+            return Err(e);
+        }
         if system.has_forcing() {
             system.forcing_into(t, self.f.as_mut());
             finite_at("forcing f(t)", t, self.f.as_ref().as_mat())?;

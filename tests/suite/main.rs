@@ -58,4 +58,5 @@ mod schur;
 mod stale_cache;
 mod sweep;
 mod time;
+mod time_resolution;
 mod vehicle;
