@@ -1196,7 +1196,11 @@ fn adaptive_refuses_unresolvable_steps_spends_a_bounded_budget_and_lets_large_de
         }
         other => panic!("expected StepBudget, got {other:?}"),
     }
-    assert_eq!(seen, [0.0, 1e-3], "the observations before the stop are delivered");
+    assert_eq!(
+        seen,
+        [0.0, 1e-3],
+        "the observations before the stop are delivered"
+    );
     assert!(matches!(
         propagate_adaptive(
             &sys,
@@ -1224,5 +1228,9 @@ fn adaptive_refuses_unresolvable_steps_spends_a_bounded_budget_and_lets_large_de
     )
     .unwrap();
     let exact = 1e290 * (-10.0f64).exp() + (1.0 - (-10.0f64).exp());
-    assert!((k[(0, 0)] - exact).abs() <= 1e-12 * exact, "{} {exact}", k[(0, 0)]);
+    assert!(
+        (k[(0, 0)] - exact).abs() <= 1e-12 * exact,
+        "{} {exact}",
+        k[(0, 0)]
+    );
 }
