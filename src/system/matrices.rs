@@ -97,13 +97,14 @@ impl SystemMatrices {
         finite_at("drift A(t)", t, self.a.as_ref())?;
         system.diffusion_into(t, self.b.as_mut());
         finite_at("diffusion B(t)", t, self.b.as_ref())?;
-        self.noise_term();
-        if let Err(e) = finite_at(
-            "noise term Q(t) = B W Bᵀ (it overflows although B(t) and W are finite: rescale \
+        if !self.noise_term()
+            && let Err(e) = finite_at(
+                "noise term Q(t) = B W Bᵀ (it overflows although B(t) and W are finite: rescale \
              the units of the states or of the noise)",
-            t,
-            self.q.as_ref(),
-        ) {
+                t,
+                self.q.as_ref(),
+            )
+        {
             // A, B and W are finite and would compare equal on the next call: spoil B so that
             // `evaluate_if_changed` evaluates (and fails) again instead of trusting a cache.
             self.b.fill(f64::NAN);
@@ -122,7 +123,10 @@ impl SystemMatrices {
     /// paper vehicle's six), its lower triangle mirrored, and is zero elsewhere:
     /// `r m² + r² m/2` products for `r` such rows, against `n m² + n² m` for the full
     /// product, which larger cases keep.
-    fn noise_term(&mut self) {
+    ///
+    /// Returns whether `Q` is known to be finite: the entries it formed from the nonzero rows
+    /// are (the rest are zero); the blocked products' result is not inspected (`false`).
+    fn noise_term(&mut self) -> bool {
         let (n, m) = (self.state_dim(), self.noise_dim());
         // The rows of B that have a nonzero entry.
         self.rows.clear();
@@ -148,7 +152,7 @@ impl SystemMatrices {
                     self.q[(j, i)] = s;
                 }
             }
-            return;
+            return false;
         }
         // Column slices (a `Mat`'s columns are contiguous): no per-entry index checks.
         let (b, w) = (&self.b, &self.w);
@@ -162,15 +166,18 @@ impl SystemMatrices {
         for j in 0..n {
             self.q.col_as_slice_mut(j).fill(0.0);
         }
+        let mut finite = true;
         for (r, &i) in self.rows.iter().enumerate() {
             for &j in &self.rows[..=r] {
                 let s: f64 = (0..m)
                     .map(|k| self.bw.col_as_slice(k)[i] * b.col_as_slice(k)[j])
                     .sum();
+                finite &= s.is_finite();
                 self.q.col_as_slice_mut(j)[i] = s;
                 self.q.col_as_slice_mut(i)[j] = s;
             }
         }
+        finite
     }
 
     /// For a cache of a time-invariant system: re-reads `A(t)`, `B(t)` and `W` from `system`
