@@ -80,7 +80,8 @@ impl CrossingMoments {
 /// `μ = ṁ + ρ σ_ẋ u`, `η = μ/s`. Degenerate cases: `s = 0` gives `φ(u)/σ_x · max(μ, 0)`;
 /// `σ_x = 0` (a deterministic output) gives `0` — exact for `b ≠ m`, and at `b = m` the
 /// crossing is a Dirac impulse in time that a rate cannot carry (also reported as 0).
-/// Any finite moments: see [`rate`] for the extreme magnitudes.
+/// Any finite moments: at extreme magnitudes (where `η` or `φ(u)/σ_x` over- or underflows)
+/// the rate is formed in logarithms.
 ///
 /// # Errors
 /// [`Error::NonFinite`] for a non-finite level, [`Error::OutOfRange`] if the rate exceeds
