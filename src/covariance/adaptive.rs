@@ -11,8 +11,12 @@
 //! the local error of the fourth-order companion to leading order. As in Dormand–Prince
 //! pairs the step keeps the higher-order result (local extrapolation), so `Δ` overestimates
 //! the error of what is kept; it is exactly zero for time-invariant systems, where both are
-//! exact. This replaces step doubling (one Magnus-4 step of `h` and two of `h/2`, three
-//! exponentials and six evaluations per accepted step) by one exponential and three
+//! exact. `δΩ` includes a quadrature term, the Gauss rule of both members against Simpson's
+//! rule on the step's ends and midpoint (the start shared with the previous step's end: one
+//! more evaluation), without which the estimate vanishes wherever the `M(t)` commute (a
+//! scalar system, `A = 0` with a varying `Q`) and the run would take one step over
+//! everything. This replaces step doubling (one Magnus-4 step of `h` and two of `h/2`, three
+//! exponentials and six evaluations per accepted step) by one exponential and four
 //! evaluations (docs/theory.md §14 compares the two).
 //!
 //! **Error norm.** Relative and absolute tolerances on `K`, scaled by the state's standard
@@ -227,7 +231,7 @@ pub struct AdaptiveStats {
 }
 
 /// The adaptive propagator: [`Magnus6`] steps with their embedded fourth-order estimate
-/// `Δ = δY + δX K₁ + K₁ δXᵀ` (from `δΩ = Ω⁽⁶⁾ − Ω⁽⁴⁾`, same three evaluations), the norm
+/// `Δ = δY + δX K₁ + K₁ δXᵀ` (from `δΩ = Ω⁽⁶⁾ − Ω⁽⁴⁾` with its quadrature term), the norm
 /// `e₄ = max_ij |Δ_ij| / (atol + rtol √(K_ii K_jj))` mapped to the sixth-order result's error
 /// `κ (rtol e₄)^{6/5} / rtol` (tolerance proportional, module notes), a PI step-size controller with
 /// rejected-step handling, and steps landing exactly on observation times, on

@@ -18,7 +18,12 @@
 //! `e^{Ω^{[6]}}` has local error `O(h⁷)`, `e^{Ω^{[4]}}` `O(h⁵)`, from the same three
 //! evaluations: `δΩ = Ω^{[6]} − Ω^{[4]}` estimates the local error of the fourth-order
 //! companion, the step advances with the sixth-order one (local extrapolation, as in
-//! Dormand–Prince pairs). The commutators keep the block form — for
+//! Dormand–Prince pairs). Both members integrate `M` by the same Gauss rule, so `δΩ` misses
+//! the quadrature error and is exactly zero wherever the `M(t)` commute; the adaptive driver
+//! therefore adds the difference of that rule and Simpson's rule on the step's ends and
+//! midpoint, `h [5/18 (M₁ + M₃) − 2/9 M₂ − 1/6 (M(t) + M(t + h))]` (`O(h⁵)`, the companion's
+//! order), from one more evaluation per step (`M(t)` is the previous step's end). The
+//! commutators keep the block form — for
 //! `Ω_k = [[X_k, Y_k], [0, −X_kᵀ]]` with `Y_k` symmetric,
 //!
 //! $$ [\Omega_1, \Omega_2] = \begin{bmatrix} X_1 X_2 - X_2 X_1 & P + P^\mathsf T - R - R^\mathsf T \\\\
