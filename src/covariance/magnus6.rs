@@ -196,8 +196,8 @@ impl Magnus6 {
     }
 
     /// How many times this stepper has evaluated a system's matrices (`A`, `B`, `W` at one
-    /// time): three per step of a time-varying system, one per change of step size of a
-    /// time-invariant one.
+    /// time): three per step of a time-varying system (one more, at the step's end, inside
+    /// the adaptive driver), one per change of step size of a time-invariant one.
     pub fn evaluations(&self) -> usize {
         self.evaluations
     }
