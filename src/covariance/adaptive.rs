@@ -521,18 +521,21 @@ impl AdaptiveMagnus {
         self.stepper.estimate_into(&self.half, &mut self.full);
         let n = self.n;
         let (mut err, mut delta) = (0.0f64, 0.0f64);
+        // `max` drops a NaN: a NaN entry of the estimate is caught here instead.
+        let mut nan = false;
         for j in 0..n {
             let sj = k[(j, j)].abs().max(self.half[(j, j)].abs());
             for i in j..n {
                 let si = k[(i, i)].abs().max(self.half[(i, i)].abs());
                 let d = self.full[(i, j)].abs();
+                nan |= d.is_nan();
                 delta = delta.max(d);
                 // √K_ii √K_jj: the product of the variances over- or underflows beyond
                 // 1e±154.
                 err = err.max(d / (atol + rtol * (si.sqrt() * sj.sqrt())));
             }
         }
-        if !err.is_finite() {
+        if nan || !err.is_finite() {
             return Ok(Attempt::NonFinite);
         }
         Ok(Attempt::Done(sixth_order_norm(err, rtol), delta))

@@ -368,7 +368,15 @@ const EULER_GAMMA: f64 = 0.577_215_664_901_532_9;
 fn crossings(m: &SpectralMoments, duration: f64, what: &'static str) -> Result<f64> {
     check::positive("duration T", duration)?;
     let nt = 2.0 * m.zero_upcrossing_rate() * duration;
-    if nt.is_nan() || nt <= 1.0 {
+    if !nt.is_finite() {
+        return Err(Error::NonFinite {
+            what: "expected zero crossings νT (the rate times the duration overflows)",
+            row: 0,
+            col: 0,
+            value: nt,
+        });
+    }
+    if nt <= 1.0 {
         return Err(Error::OutOfRange {
             what,
             value: nt,
@@ -385,7 +393,8 @@ fn crossings(m: &SpectralMoments, duration: f64, what: &'static str) -> Result<f
 /// largest value.
 ///
 /// # Errors
-/// [`Error::NonPositive`] for a bad duration, [`Error::OutOfRange`] if `νT ≤ 1`.
+/// [`Error::NonPositive`] for a bad duration, [`Error::OutOfRange`] if `νT ≤ 1`,
+/// [`Error::NonFinite`] if `νT` overflows.
 pub fn davenport(m: &SpectralMoments, duration: f64) -> Result<ExtremeStats> {
     let nt = crossings(
         m,
@@ -404,7 +413,8 @@ pub fn davenport(m: &SpectralMoments, duration: f64) -> Result<ExtremeStats> {
 /// `p = √(2 ln ν_eT) + γ/√(2 ln ν_eT)`, `σ_p = 1.2/√(2 ln ν_eT) − 5.4/(13 + (2 ln ν_eT)^{3.2})`.
 ///
 /// # Errors
-/// [`Error::NonPositive`] for a bad duration, [`Error::OutOfRange`] if `ν_eT ≤ 1`.
+/// [`Error::NonPositive`] for a bad duration, [`Error::OutOfRange`] if `ν_eT ≤ 1`,
+/// [`Error::NonFinite`] if `νT` overflows.
 pub fn der_kiureghian(m: &SpectralMoments, duration: f64) -> Result<ExtremeStats> {
     let nt = crossings(
         m,

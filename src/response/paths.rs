@@ -32,7 +32,7 @@ pub trait PathAccumulator {
     ///
     /// # Errors
     /// [`Error::DimensionMismatch`] if `t` and `x` differ in length, [`Error::NonFinite`] for
-    /// a non-finite sample.
+    /// a non-finite sample, [`Error::NonPositive`] for times that do not increase.
     fn add_path(&mut self, t: &[f64], x: &[f64]) -> Result<()> {
         if t.len() != x.len() {
             return Err(Error::DimensionMismatch {
@@ -48,6 +48,14 @@ pub trait PathAccumulator {
                     row: i,
                     col: usize::from(ti.is_finite()),
                     value: if ti.is_finite() { xi } else { ti },
+                });
+            }
+        }
+        for w in t.windows(2) {
+            if w[1] <= w[0] {
+                return Err(Error::NonPositive {
+                    what: "time step between path samples (times must increase)",
+                    value: w[1] - w[0],
                 });
             }
         }

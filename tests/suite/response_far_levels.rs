@@ -274,3 +274,24 @@ fn a_failed_record_leaves_every_request_as_it_was() {
     let i = a.t.iter().position(|&t| (t - 2.0).abs() < 1e-9).unwrap();
     assert_eq!(a.sigma[i], b.sigma[i]);
 }
+
+/// A whole path with times that do not increase is refused before anything is counted; a
+/// stationary peak factor whose `νT` overflows is an error, not an infinite mean.
+#[test]
+fn decreasing_path_times_and_overflowing_crossing_counts_are_refused() {
+    let mut c = CrossingCounter::new(0.0, TimeBins::new(0.0, 1.0, 4).unwrap()).unwrap();
+    let r = c.add_path(&[0.0, 2.0, 1.0, 3.0], &[-1.0, 1.0, -1.0, 1.0]);
+    assert!(matches!(r, Err(Error::NonPositive { .. })), "{r:?}");
+    assert_eq!(c.paths(), 0);
+    assert!(c.up_counts().iter().all(|&n| n == 0));
+    c.add_path(&[0.0, 1.0, 2.0, 3.0], &[-1.0, 1.0, -1.0, 1.0])
+        .unwrap();
+    assert_eq!(c.up_counts().iter().sum::<u64>(), 2);
+
+    // ν = 2 · √(λ₂/λ₀)/(2π) ≈ 3.2: νT overflows for T = 1.7e308.
+    let m = SpectralMoments::new(1.0, 5.0, 100.0, Some(2e4)).unwrap();
+    assert!(davenport(&m, 100.0).is_ok());
+    for r in [davenport(&m, 1.7e308), der_kiureghian(&m, 1.7e308)] {
+        assert!(matches!(r, Err(Error::NonFinite { .. })), "{r:?}");
+    }
+}
