@@ -252,16 +252,7 @@ impl Magnus6 {
         let t = next();
         let [m1, m2, m3] = &self.nodes;
         for j in 0..n {
-            let (x1, x2, x3) = (
-                m1.a.col_as_slice(j),
-                m2.a.col_as_slice(j),
-                m3.a.col_as_slice(j),
-            );
-            let (y1, y2, y3) = (
-                m1.q.col_as_slice(j),
-                m2.q.col_as_slice(j),
-                m3.q.col_as_slice(j),
-            );
+            let ([x1, x2, x3], [y1, y2, y3]) = columns([m1, m2, m3], j);
             for i in 0..n {
                 let k = i + j * n;
                 a1x[k] = h * x2[i];
@@ -301,16 +292,7 @@ impl Magnus6 {
         if let Some(start) = start {
             let (ms, me) = (&self.ends[start], &self.ends[1 - start]);
             for j in 0..n {
-                let (xs, x2, xe) = (
-                    ms.a.col_as_slice(j),
-                    m2.a.col_as_slice(j),
-                    me.a.col_as_slice(j),
-                );
-                let (ys, y2, ye) = (
-                    ms.q.col_as_slice(j),
-                    m2.q.col_as_slice(j),
-                    me.q.col_as_slice(j),
-                );
+                let ([xs, x2, xe], [ys, y2, ye]) = columns([ms, m2, me], j);
                 for i in 0..n {
                     let k = i + j * n;
                     let simpson_x = h * (xs[i] + 4.0 * x2[i] + xe[i]) / 6.0;
@@ -321,6 +303,15 @@ impl Magnus6 {
             }
         }
     }
+}
+
+/// Column `j` of `A` and of `Q` of three evaluations.
+#[inline(always)]
+fn columns<'a>(m: [&'a SystemMatrices; 3], j: usize) -> ([&'a [f64]; 3], [&'a [f64]; 3]) {
+    (
+        m.map(|m| m.a.col_as_slice(j)),
+        m.map(|m| m.q.col_as_slice(j)),
+    )
 }
 
 /// `(X, Y) = [Ω₁, Ω₂]` of two Van Loan pairs (module notes): `X = X₁X₂ − X₂X₁`,
