@@ -307,7 +307,7 @@ impl Magnus6 {
 
 /// Column `j` of `A` and of `Q` of three evaluations.
 #[inline(always)]
-fn columns<'a>(m: [&'a SystemMatrices; 3], j: usize) -> ([&'a [f64]; 3], [&'a [f64]; 3]) {
+fn columns(m: [&SystemMatrices; 3], j: usize) -> ([&[f64]; 3], [&[f64]; 3]) {
     (
         m.map(|m| m.a.col_as_slice(j)),
         m.map(|m| m.q.col_as_slice(j)),
