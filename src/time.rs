@@ -64,7 +64,7 @@ pub(crate) const TIME_RTOL: f64 = 1e-9;
 /// Smallest step a grid accepts, relative to `max(|t0|, |t_end|)`: `10³ ε`, as the adaptive
 /// driver's floor. A grid time `t0 + i·h` is rounded by up to `ε max(|t0|, |t_end|)`, so this
 /// keeps the times a run reports within 10⁻³ of a step of the times it integrates to.
-const TIME_RESOLUTION: f64 = 1e3 * f64::EPSILON;
+pub(crate) const TIME_RESOLUTION: f64 = 1e3 * f64::EPSILON;
 
 /// A time grid `t_i = t0 + i h`, `i = 0..=steps`.
 ///

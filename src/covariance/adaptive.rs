@@ -73,7 +73,7 @@
 use super::{CovarianceSolver, Magnus6, Schedule, TimeGrid};
 use crate::error::{Error, Result};
 use crate::linalg::small::copy_mat;
-use crate::time::Observed;
+use crate::time::{Observed, TIME_RESOLUTION};
 use crate::{LinearSystem, check};
 use faer::{Mat, MatMut, MatRef};
 
@@ -176,7 +176,7 @@ impl AdaptiveOptions {
             check::positive("largest step", h)?;
             // The smallest step the run can resolve anywhere in [t0, t_end] (the driver's
             // `h_min` at the end time): a smaller largest step would not advance `t`.
-            let resolution = 1e3 * f64::EPSILON * t0.abs().max(t_end.abs()).max(t_end - t0);
+            let resolution = TIME_RESOLUTION * t0.abs().max(t_end.abs()).max(t_end - t0);
             if h < resolution {
                 return Err(Error::OutOfRange {
                     what: "largest step (below the resolution of the time axis over the run: shift the time origin or allow a larger step)",
@@ -402,7 +402,7 @@ impl AdaptiveMagnus {
                         budget: options.max_steps,
                     });
                 }
-                let h_min = 1e3 * f64::EPSILON * t.abs().max(span);
+                let h_min = TIME_RESOLUTION * t.abs().max(span);
                 let remaining = stop - t;
                 // Land on the stop: stretch by up to 10 %, or halve the remainder rather than
                 // leave a sliver.

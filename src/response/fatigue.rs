@@ -117,7 +117,7 @@ pub fn narrow_band(m: &SpectralMoments, sn: &SnCurve) -> Result<f64> {
 
 /// `α₁ = λ₁/√(λ₀λ₂)` and `α₂ = λ₂/√(λ₀λ₄)` from quotients of square roots (no product of
 /// moments, which would over- or underflow), for positive `λ₀, λ₂, λ₄`.
-fn alphas(m: &SpectralMoments, l4: f64) -> (f64, f64) {
+pub(super) fn alphas(m: &SpectralMoments, l4: f64) -> (f64, f64) {
     let (r0, r2) = (m.l0.sqrt(), m.l2.sqrt());
     (m.l1 / r0 / r2, (r2 / r0) * (r2 / l4.sqrt()))
 }

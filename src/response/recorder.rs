@@ -51,7 +51,7 @@
 use super::crossing::{CrossingMoments, up_crossing_rate};
 use super::envelope::{ENVELOPE_RATIO_ALLOWANCE, Site, bandwidth};
 use super::extremes::{ExtremeStats, max_abs_stats_both};
-use super::fatigue::{SnCurve, dirlik, narrow_band, tovo_benasciutti_factor};
+use super::fatigue::{SnCurve, alphas, dirlik, narrow_band, tovo_benasciutti_factor};
 use super::first_passage::{Barrier, Method, ResponsePoint, Start, first_passage, hazards};
 use super::frozen_bandwidth::FrozenBandwidth;
 use super::moments::variance;
@@ -233,14 +233,12 @@ impl DamagePoint {
     fn new(l0: f64, l2: f64, q: f64, l4: Option<f64>) -> Result<Self> {
         // q ∈ [0, 1], so the factor is ≥ 0; square roots of each factor, so that no product
         // of moments over- or underflows.
-        let (s0, s2) = (l0.sqrt(), l2.sqrt());
-        let l1 = s0 * s2 * (1.0 - q * q).sqrt();
+        let l1 = l0.sqrt() * l2.sqrt() * (1.0 - q * q).sqrt();
         let moments = SpectralMoments::new(l0, l1, l2, None)?;
         let spectral = match l4 {
             Some(l4) if l0 > 0.0 && l2 > 0.0 => {
-                let a1 = l1 / (s0 * s2);
-                // ∞ for λ₄ = 0 (a variance zero to round-off while λ₂ > 0): not spectral.
-                let a2 = l2 / (s0 * l4.sqrt());
+                // α₂ = ∞ for λ₄ = 0 (a variance zero to round-off while λ₂ > 0): not spectral.
+                let (a1, a2) = alphas(&moments, l4);
                 a2 <= a1 * (1.0 + 1e-12)
             }
             // A deterministic instant (its rate is 0) or an infinite λ₄ (the methods that
